@@ -5,7 +5,7 @@ defaults:
   - route: route1
   - demand: idz1
   - initial: route
-  - vehicle: hsfv1_damped   # MODEL.md's hsfv1 with c_y = 45 kN s/m per corner (ASSUMPTION; the literal set hunts at the route speeds, docs/dynamics.md)
+  - vehicle: hsfv1          # MODEL.md's hsfv1 with c_y = 45 kN s/m per corner and free-rolling spin (ASSUMPTION; the literal set, vehicle=hsfv1_literal, hunts at the route speeds: docs/dynamics.md, Stability)
   - track: flexible
   - contact: s1002_uic60
   - solver: default

@@ -940,7 +940,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "route of the paper, or find the non-linear critical speed.",
         epilog="Examples:\n  python -m tcsim.simulate --route 1 --plot out.png\n"
                "  python -m tcsim.simulate --degree 8 --variant y2 --v 24.26 --l0 134.75\n"
-               "  python -m tcsim.simulate critical-speed --set vehicle=hsfv1_damped",
+               "  python -m tcsim.simulate critical-speed --set vehicle=hsfv1_literal",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", nargs="?", default="route", choices=["route", "critical-speed"],
                     help="'route' (default): simulate a route; 'critical-speed': straight-track stability (decay from "

@@ -21,9 +21,10 @@ def defaults():
 
 @lru_cache(maxsize=None)
 def literal_hsfv1():
-    """MODEL.md's literal hsfv1 with the single-candidate tread contact and its
-    0.1 mm smoothing (the configuration in which its low-speed band was found)."""
-    veh, tr, tab, sol, cfg = load_defaults(["vehicle=hsfv1"])
+    """MODEL.md's literal hsfv1 (vehicle=hsfv1_literal) with the single-candidate
+    tread contact and its 0.1 mm smoothing (the configuration in which its
+    low-speed band was found)."""
+    veh, tr, tab, sol, cfg = load_defaults(["vehicle=hsfv1_literal"])
     return veh, tr, tab, dc.replace(sol, tread_contact="single", contact_smoothing=1e-4), cfg
 
 
@@ -192,14 +193,14 @@ def test_no_hunting_from_5mm_at_and_above_30_79(v):
 
 
 def test_no_sustained_oscillation_from_5mm_at_24_26():
-    """The default vehicle (hsfv1_damped) settles from 5 mm at the lower route speed."""
+    """The default vehicle (hsfv1, c_y = 45 kN s/m) settles from 5 mm at the lower route speed."""
     a, r = _amp(24.26, 5e-3)
     assert r.status == "ok" and a < 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="hsfv1 (MODEL.md §4) has a low-speed body-instability band "
-                   "(~11-27 m/s) for large (5 mm) perturbations: the kinematic frequency meets the "
-                   "lightly damped body sway mode (~1.5 Hz); c_y = 45 kN s/m per corner removes it")
+@pytest.mark.xfail(strict=True, reason="MODEL.md's literal hsfv1 (c_y = 15 kN s/m) has a body-instability band "
+                   "at the route speeds: its body yaw/sway mode (~1.7 Hz) is linearly unstable there "
+                   "(tests/test_modal.py); c_y = 45 kN s/m per corner (the default hsfv1) removes it")
 def test_literal_hsfv1_no_sustained_oscillation_from_5mm_at_24_26():
     a, r = _amp(24.26, 5e-3, params=literal_hsfv1)
     assert r.status == "ok" and a < 1e-3
@@ -212,21 +213,21 @@ def _multi(vehicle_name):
 
 @pytest.mark.parametrize("v", [24.26, 30.79])
 def test_multi_tread_damped_decays_completely(v):
-    """Check 3 with the elastic multi-point tread contact and hsfv1_damped:
+    """Check 3 with the elastic multi-point tread contact and the default hsfv1:
     from 1 mm the wheelsets settle completely (no residual limit cycle at the
     tread jumps, which are now load-sharing transitions)."""
     from tcsim.simulate import _decay_from
-    veh, tr, tab, sol = _multi("hsfv1_damped")
+    veh, tr, tab, sol = _multi("hsfv1")
     m, st = _decay_from(veh, tr, tab, sol, v, 1e-3)
     assert st == "ok" and m < 1e-5
 
 
 @pytest.mark.xfail(strict=True, reason="with the multi-point tread contact the small-amplitude conicity drops "
-                   "(~0.05 at 1 mm) and hsfv1's lightly damped body sway (c_y = 15 kN s/m) is met at the route "
-                   "speeds: it hunts from 1 mm (5-6 mm limit cycle); use vehicle=hsfv1_damped")
+                   "(~0.05 at 1 mm) and the literal hsfv1's lightly damped body mode (c_y = 15 kN s/m) is met at "
+                   "the route speeds: it hunts from 1 mm (5-6 mm limit cycle); the default hsfv1 does not")
 def test_multi_tread_hsfv1_decays_from_1mm():
     from tcsim.simulate import _decay_from
-    veh, tr, tab, sol = _multi("hsfv1")
+    veh, tr, tab, sol = _multi("hsfv1_literal")
     m, st = _decay_from(veh, tr, tab, sol, 24.26, 1e-3)
     assert st == "ok" and m < 1e-3 / 3
 

@@ -25,11 +25,13 @@ def _wheels(aux, j):
 
 def test_conf_builds_frozen_dataclasses():
     veh, tr, tab, sol, _ = defaults()
-    assert isinstance(veh, VehicleParams) and veh.name == "hsfv1_damped"
-    # the default set is MODEL.md's hsfv1 with only the lateral damping changed
-    lit = load_defaults(["vehicle=hsfv1"])[0]
-    assert lit.name == "hsfv1" and lit.suspension.c_y == 1.5e4 and veh.suspension.c_y == 4.5e4
-    assert dc.replace(veh, name="hsfv1", suspension=dc.replace(veh.suspension, c_y=1.5e4)) == lit
+    assert isinstance(veh, VehicleParams) and veh.name == "hsfv1"
+    # the default set is MODEL.md's table with only the lateral damping and the spin changed
+    lit = load_defaults(["vehicle=hsfv1_literal"])[0]
+    assert lit.name == "hsfv1_literal" and lit.suspension.c_y == 1.5e4 and veh.suspension.c_y == 4.5e4
+    assert lit.wheelset.spin == "nominal" and veh.wheelset.spin == "free_rolling"
+    assert dc.replace(veh, name="hsfv1_literal", suspension=dc.replace(veh.suspension, c_y=1.5e4),
+                      wheelset=dc.replace(veh.wheelset, spin="nominal")) == lit
     with pytest.raises(dc.FrozenInstanceError):
         veh.body.mass = 1.0
     assert veh.static_wheel_load() == pytest.approx(55426.5)

@@ -28,5 +28,5 @@ contact_smoothing: 0.0     # [m] moving average of the contact table (tcsim.vehi
 tread_contact: multi       # multi: the table's three tread candidates per wheel + the flange share the load elastically
                            # (two-point contact handled, MODEL.md §3; tcsim.vehicle.pack_contact) | single: one tread
                            # candidate per wheel (the rigid table's touching point). With multi the small-amplitude
-                           # conicity drops (~0.05 at 1 mm) and MODEL.md's literal hsfv1 (c_y = 15 kN s/m) hunts from 1 mm at
-                           # 24.26 and 30.79 m/s; hence the default vehicle is hsfv1_damped (conf/config.yaml, docs/dynamics.md).
+                           # conicity drops (~0.05 at 1 mm); MODEL.md's literal set (vehicle=hsfv1_literal, c_y = 15 kN s/m)
+                           # hunts at 24.26 and 30.79 m/s with either variant (conf/vehicle/hsfv1.yaml, docs/dynamics.md).

@@ -1,6 +1,9 @@
-# HSFV1-like 2-axle freight car, laden (MODEL.md §4).
+# HSFV1-like 2-axle freight car, laden (MODEL.md §4). The default vehicle (conf/config.yaml).
 # ASSUMPTION: every value of this set is assumed - the paper's own data
 # (Zboinski 2012) are not available; values typical for such a wagon.
+# Two DELIBERATE DEVIATIONS from MODEL.md's table, each marked below: suspension.c_y (45 instead of
+# 15 kN s/m per corner) and wheelset.spin (free rolling instead of v / r0). MODEL.md's values exactly:
+# vehicle=hsfv1_literal (conf/vehicle/hsfv1_literal.yaml).
 name: hsfv1
 body:
   mass: 20000.0       # car body mass [kg] (ASSUMPTION, MODEL.md §4)
@@ -25,5 +28,13 @@ suspension:
   k_y: 4.0e5          # lateral stiffness per corner [N/m] (ASSUMPTION)
   k_z: 8.0e5          # vertical stiffness per corner [N/m] (ASSUMPTION)
   c_x: 0.0            # longitudinal damping per corner [N s/m] (ASSUMPTION)
-  c_y: 1.5e4          # lateral damping per corner [N s/m] (ASSUMPTION)
+  c_y: 4.5e4          # lateral damping per corner [N s/m] (ASSUMPTION). DELIBERATE DEVIATION from MODEL.md §4
+                      # (15 kN s/m): with 15 the body yaw/sway mode (~1.7 Hz) is LINEARLY UNSTABLE from 15.9 to
+                      # ~47 m/s (python -m tcsim.modal --sweep 5:60:1 --set vehicle=hsfv1_literal; zeta -0.04 at
+                      # 24.26 m/s), so the car hunts from 1 mm at both route speeds (5-6 mm limit cycle) and
+                      # MODEL.md §6 check 3 fails; it does so for every tread-contact variant, for either spin
+                      # and on an exact cone of conicity 0.05-0.3 as well (docs/dynamics.md, Stability), i.e. it
+                      # is the parameter set, not the S1002/UIC60 contact. Threshold: linearly stable from
+                      # ~25, non-linearly (no limit cycle from 5 mm, 10-100 m/s) from ~30 kN s/m; 45 leaves a
+                      # margin (least damping ratio 0.096 over 5-80 m/s).
   c_z: 2.0e4          # vertical damping per corner [N s/m] (ASSUMPTION)

@@ -1,0 +1,324 @@
+"""Linear modal analysis of the vehicle-track model on straight track.
+
+The 18-DOF equations of tcsim.vehicle are linearised about the static
+equilibrium on straight track at speed v (tcsim.simulate.static_equilibrium):
+
+    d/dt [q, u] = A [q, u],   A = [[0, I], [dF/dq, dF/du]]            (M1)
+
+with F the accelerations of `tcsim.vehicle.accelerations` and the Jacobian by
+central differences. The eigenvalues lambda = sigma +- i omega_d of A are the
+model's small-amplitude modes: frequency f = omega_d / 2 pi [Hz], damping
+ratio zeta = -sigma / |lambda| [-]; a mode with sigma > 0 grows (linear
+instability, hunting). The modes are labelled by their kinetic-energy shares
+
+    e_i = m_i |lambda q_i|^2 / sum_j m_j |lambda q_j|^2                (M2)
+
+(m_i the mass or inertia of DOF i), and split into lateral (body y, roll,
+yaw; wheelset y, roll, yaw; track y) and vertical/longitudinal ones.
+
+What it is for: the linear critical speed (the lowest speed with sigma > 0 in
+a lateral mode) beside the non-linear one of
+`tcsim.simulate.critical_speed`; which mode goes unstable (body sway, body
+yaw, wheelset hunting); and what a parameter change does to its damping.
+Linearisation holds for amplitudes where the contact geometry is smooth: with
+`solver.tread_contact: multi` the S1002/UIC60 tread contact is a load-sharing
+transition near the centre, so the linear modes describe motions of a few
+tenths of a millimetre; the non-linear simulation covers the larger ones.
+
+CLI: ``python -m tcsim.modal --v 24.26`` (mode table) or
+``python -m tcsim.modal --sweep 5:60:1 --plot modes.png`` (damping against
+speed, linear critical speed).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .vehicle import NQ, NY
+
+__all__ = ["DOF_NAMES", "LATERAL", "Mode", "linearise", "modes", "stability_sweep", "main"]
+
+DOF_NAMES = ("body x", "body y", "body z", "body roll", "body pitch", "body yaw",
+             "ws1 y", "ws1 z", "ws1 roll", "ws1 yaw", "ws2 y", "ws2 z", "ws2 roll", "ws2 yaw",
+             "track1 y", "track1 z", "track2 y", "track2 z")
+LATERAL = frozenset((1, 3, 5, 6, 8, 9, 10, 12, 13, 14, 16))   # DOF indices of the lateral plane
+
+
+def _group(i: int) -> str:
+    return "body" if i < 6 else ("wheelset" if i < 14 else "track")
+
+
+def dof_masses(vehicle, track) -> np.ndarray:
+    """Mass or inertia of each of the 18 DOFs [kg, kg m^2] (the weights of M2)."""
+    b, w = vehicle.body, vehicle.wheelset
+    ws = [w.mass, w.mass, w.I_roll, w.I_roll]        # y, z, roll, yaw (roll = yaw inertia, MODEL.md §4)
+    tr = [track.m_y, track.m_z]
+    return np.array([b.mass, b.mass, b.mass, b.I_roll, b.I_pitch, b.I_yaw] + ws + ws + tr + tr, dtype=float)
+
+
+def _check_dofs(dofs):
+    if dofs is None:
+        return np.arange(NQ)
+    idx = np.asarray(sorted(set(int(i) for i in dofs)))
+    if idx.size == 0 or idx[0] < 0 or idx[-1] >= NQ:
+        raise ValueError(f"dofs must be indices 0..{NQ - 1} (tcsim.modal.DOF_NAMES); got {list(dofs)!r}")
+    return idx
+
+
+def linearise(vehicle, track, contact, solver, v: float, *, dofs: Sequence[int] | None = None,
+              h_q: float = 1e-7, h_u: float = 1e-5, free_wheelset: bool = False, free_load: float = 0.0):
+    """State matrix A (M1) about the static equilibrium on straight track at v [m/s].
+
+    dofs: indices of the DOFs kept free (tcsim.modal.DOF_NAMES; default all
+    18); the others stay clamped at equilibrium (e.g. the body alone on its
+    suspension over fixed wheelsets). h_q [m, rad] and h_u [m/s, rad/s]:
+    central-difference steps. free_wheelset/free_load as
+    tcsim.simulate.static_equilibrium (MODEL.md §6 checks 8, 9).
+    Returns (A (2n, 2n) over [q_dofs, u_dofs], equilibrium state (36,), dofs).
+    """
+    from .simulate import _prepare, _rhs, static_equilibrium, straight_route
+    if not (isinstance(v, (int, float)) and v > 0):
+        raise ValueError(f"speed v must be a number > 0 m/s; got {v!r}")
+    if not (h_q > 0 and h_u > 0):
+        raise ValueError(f"difference steps h_q, h_u must be > 0; got {h_q!r}, {h_u!r}")
+    idx = _check_dofs(dofs)
+    y0 = static_equilibrium(vehicle, track, contact, solver, v=float(v), free_wheelset=free_wheelset,
+                            free_load=free_load)
+    prep = _prepare(straight_route(40.0), vehicle, track, contact, solver, float(v), s_start=10.0,
+                    free_wheelset=free_wheelset, free_load=free_load, s_max=30.0)
+    n = idx.size
+    cols = np.concatenate([idx, NQ + idx])
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    for c, j in enumerate(cols):
+        h = h_q if j < NQ else h_u
+        yp, ym = y0.copy(), y0.copy()
+        yp[j] += h
+        ym[j] -= h
+        fp, _, bp = _rhs(prep, 0.0, yp)
+        fm, _, bm = _rhs(prep, 0.0, ym)
+        if bp or bm:
+            raise RuntimeError(f"linearise: non-finite accelerations perturbing {DOF_NAMES[j % NQ]}")
+        A[n:, c] = (fp[NQ + idx] - fm[NQ + idx]) / (2.0 * h)
+    return A, y0, idx
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvalue of A (an oscillatory pair counted once, omega_d >= 0).
+
+    lam: eigenvalue [1/s]; f_hz: damped frequency [Hz]; zeta: damping ratio [-];
+    shares: kinetic-energy share per DOF name (M2, summing to 1); lateral:
+    share of the lateral DOFs [-]; label: the DOFs with the largest shares.
+    """
+
+    lam: complex
+    f_hz: float
+    zeta: float
+    shares: dict
+    lateral: float
+    label: str
+
+    @property
+    def group(self) -> str:
+        """'body', 'wheelset' or 'track': whose DOFs hold most of the energy."""
+        tot = {}
+        for nm, e in self.shares.items():
+            g = _group(DOF_NAMES.index(nm))
+            tot[g] = tot.get(g, 0.0) + e
+        return max(tot, key=tot.get)
+
+
+def modes(vehicle, track, contact, solver, v: float, *, dofs=None, f_max: float | None = None, **kw) -> list[Mode]:
+    """Modes of the model linearised at v [m/s] (see `linearise`), sorted by
+    frequency; oscillatory pairs once (omega_d > 0), real eigenvalues as
+    f_hz = 0. f_max [Hz]: keep only modes up to this frequency."""
+    A, _, idx = linearise(vehicle, track, contact, solver, v, dofs=dofs, **kw)
+    n = idx.size
+    lam, vec = np.linalg.eig(A)
+    m = dof_masses(vehicle, track)[idx]
+    names = [DOF_NAMES[i] for i in idx]
+    lat = np.array([i in LATERAL for i in idx])
+    out = []
+    for k in np.argsort(np.abs(lam.imag) + 1e-9 * np.abs(lam.real)):
+        lk = complex(lam[k])
+        if lk.imag < -1e-9 * max(1.0, abs(lk)):
+            continue                                   # the conjugate of a pair already kept
+        q = vec[:n, k]
+        e = m * np.abs(lk * q) ** 2 if abs(lk) > 0 else m * np.abs(q) ** 2
+        tot = float(np.sum(e))
+        e = e / tot if tot > 0 else e
+        order = np.argsort(e)[::-1]
+        label = " + ".join(f"{names[i]} {100 * e[i]:.0f}%" for i in order[:3] if e[i] >= 0.05)
+        f = abs(lk.imag) / (2 * math.pi)
+        if f_max is not None and f > f_max:
+            continue
+        zeta = -lk.real / abs(lk) if abs(lk) > 0 else 0.0
+        out.append(Mode(lk, f, float(zeta), {names[i]: float(e[i]) for i in range(n)}, float(np.sum(e[lat])),
+                        label))
+    return sorted(out, key=lambda md: (md.f_hz, md.zeta))
+
+
+def stability_sweep(vehicle, track, contact, solver, speeds: Sequence[float], *, f_max: float = 20.0,
+                    progress: bool = False):
+    """Lateral modes up to f_max [Hz] at each speed [m/s].
+
+    Returns a dict: speeds (array), modes (list of lists of Mode, lateral
+    share > 0.5), sigma_max [1/s] (largest real part among them per speed),
+    least (the least damped lateral Mode per speed), v_crit_linear [m/s] (the
+    lowest speed of the grid whose sigma_max > 0, refined by bisection to
+    0.05 m/s from the grid point below; the first grid speed itself if that
+    is unstable; inf if none) and bands [(v_from,
+    v_to)] of the unstable grid stretches (edges at grid points).
+    """
+    speeds = np.asarray(sorted(float(v) for v in speeds))
+    if speeds.size == 0 or speeds[0] <= 0:
+        raise ValueError(f"speeds must be > 0 m/s; got {list(speeds)!r}")
+
+    def lateral(v):
+        return [md for md in modes(vehicle, track, contact, solver, float(v), f_max=f_max) if md.lateral > 0.5]
+
+    it = speeds
+    if progress:
+        from tqdm import tqdm
+        it = tqdm(speeds, desc="modes", unit="speed")
+    all_modes, least = [], []
+    for v in it:
+        ms = lateral(v)
+        all_modes.append(ms)
+        least.append(max(ms, key=lambda md: md.lam.real))
+    sig = np.array([md.lam.real for md in least])
+    bad = sig > 0
+    v_crit = math.inf
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        v_crit = float(speeds[k])
+        if k > 0:
+            lo, hi = float(speeds[k - 1]), float(speeds[k])
+            while hi - lo > 0.05:
+                mid = 0.5 * (lo + hi)
+                if max(md.lam.real for md in lateral(mid)) > 0:
+                    hi = mid
+                else:
+                    lo = mid
+            v_crit = hi
+    bands, start = [], None
+    for v, b in zip(speeds, bad):
+        if b and start is None:
+            start = float(v)
+        if not b and start is not None:
+            bands.append((start, prev))
+            start = None
+        prev = float(v)
+    if start is not None:
+        bands.append((start, float(speeds[-1])))
+    return {"speeds": speeds, "modes": all_modes, "least": least, "sigma_max": sig,
+            "v_crit_linear": v_crit, "bands": bands}
+
+
+# ------------------------------------------------------------------ command line
+def _parse_sweep(text: str):
+    try:
+        a, b, c = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--sweep wants FROM:TO:STEP in m/s, e.g. 5:60:1; got {text!r}") from None
+    if not (0 < a < b and c > 0):
+        raise argparse.ArgumentTypeError(f"--sweep needs 0 < FROM < TO and STEP > 0; got {text!r}")
+    return np.arange(a, b + 0.5 * c, c)
+
+
+def _plot(path, sweep, title, v_marks=(24.26, 30.79)):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    colours = {"body": "tab:blue", "wheelset": "tab:red", "track": "tab:green"}
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    seen = set()
+    for v, ms in zip(sweep["speeds"], sweep["modes"]):
+        for md in ms:
+            if md.f_hz == 0:
+                continue                     # overdamped (real) modes: zeta = 1, no frequency
+            g = md.group
+            kw = {"label": g} if g not in seen else {}
+            seen.add(g)
+            a1.plot(v, md.zeta, "o", ms=3, color=colours[g], **kw)
+            a2.plot(v, md.f_hz, "o", ms=3, color=colours[g])
+    a1.axhline(0.0, color="k", lw=0.8)
+    for vm in v_marks:
+        for ax in (a1, a2):
+            ax.axvline(vm, color="grey", ls=":", lw=0.8)
+    vc = sweep["v_crit_linear"]
+    if math.isfinite(vc):
+        a1.axvline(vc, color="k", ls="--", lw=0.8, label=f"linear critical speed {vc:.1f} m/s")
+    a1.set_ylim(-0.1, min(1.0, max(0.3, 1.1 * max((md.zeta for ms in sweep["modes"] for md in ms), default=0.3))))
+    a1.set_ylabel("damping ratio zeta [-]")
+    a2.set_ylabel("frequency [Hz]")
+    a2.set_xlabel("speed v [m/s] (dotted: route speeds)")
+    a1.set_title(title, fontsize=8, wrap=True)
+    a1.legend(fontsize=8)
+    for ax in (a1, a2):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m tcsim.modal",
+        description="Linear modes of the 2-axle car on flexible straight track (the 18-DOF model linearised "
+                    "about its static equilibrium): frequencies, damping ratios, which DOFs move, and the "
+                    "linear critical speed over a speed sweep.",
+        epilog="Examples:\n  python -m tcsim.modal --v 24.26\n"
+               "  python -m tcsim.modal --sweep 5:60:1 --plot modes.png --set vehicle=hsfv1",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--v", type=float, action="append", help="speed [m/s] for a mode table (repeatable; "
+                    "default 24.26 and 30.79, the route speeds)")
+    ap.add_argument("--sweep", type=_parse_sweep, metavar="FROM:TO:STEP",
+                    help="speed sweep [m/s]: least damped lateral mode per speed and the linear critical speed")
+    ap.add_argument("--f-max", type=float, default=20.0, help="highest mode frequency shown [Hz] (20)")
+    ap.add_argument("--plot", help="sweep: write damping ratio and frequency against speed to this PNG")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VAL",
+                    help="Hydra override of the conf tree, e.g. --set vehicle=hsfv1")
+    args = ap.parse_args(argv)
+    if args.f_max <= 0:
+        ap.error(f"--f-max must be > 0 Hz; got {args.f_max}")
+    from .simulate import load_defaults
+    vehicle, track, table, solver, _ = load_defaults(list(args.set))
+    head = (f"vehicle {vehicle.name} (c_y = {vehicle.suspension.c_y:g} N s/m per corner), tread contact "
+            f"{solver.tread_contact}, spin {vehicle.wheelset.spin}; straight track, linearised at equilibrium")
+    print(head)
+    if args.sweep is None:
+        for v in args.v or [24.26, 30.79]:
+            print(f"\nv = {v:g} m/s: modes up to {args.f_max:g} Hz")
+            print(f"  {'f [Hz]':>7} {'zeta':>7} {'sigma [1/s]':>11}  {'plane':8} energy shares (M2)")
+            for md in modes(vehicle, track, table, solver, v, f_max=args.f_max):
+                plane = "lateral" if md.lateral > 0.5 else "vertical"
+                flag = "  UNSTABLE" if md.lam.real > 0 else ""
+                print(f"  {md.f_hz:7.3f} {md.zeta:7.3f} {md.lam.real:11.3f}  {plane:8} {md.label}{flag}")
+        return 0
+    sw = stability_sweep(vehicle, track, table, solver, args.sweep, f_max=args.f_max, progress=True)
+    print(f"\n  {'v [m/s]':>7} {'f [Hz]':>7} {'zeta':>7}  least damped lateral mode")
+    for v, md in zip(sw["speeds"], sw["least"]):
+        print(f"  {v:7.2f} {md.f_hz:7.3f} {md.zeta:7.3f}  {md.label}{'  UNSTABLE' if md.lam.real > 0 else ''}")
+    vc = sw["v_crit_linear"]
+    if not math.isfinite(vc):
+        print(f"linear critical speed: none up to {sw['speeds'][-1]:g} m/s")
+    elif vc == sw["speeds"][0]:
+        print(f"linear critical speed: <= {vc:g} m/s (unstable already at the sweep's first speed)")
+    else:
+        print(f"linear critical speed: {vc:.2f} m/s ({vc * 3.6:.0f} km/h)")
+    if sw["bands"]:
+        print("unstable speed stretches of the grid: " + ", ".join(f"{a:g}-{b:g} m/s" for a, b in sw["bands"]))
+    if args.plot:
+        _plot(args.plot, sw, head)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
