@@ -350,7 +350,7 @@ def _figures(root: Path, out: Path, qf: str) -> list[tuple[str, str]]:
     return made
 
 
-def _html(title: str, t: pd.DataFrame, md_cols_qf: str, figs, notes: list[str]) -> str:
+def _html(title: str, t: pd.DataFrame, md_cols_qf: str, figs, notes: list[str], extra: str = "") -> str:
     def table_html(df):
         if df.empty:
             return "<p>No optimisation finished yet.</p>"
@@ -376,6 +376,7 @@ figure{{margin:1.5em 0}} img{{max-width:100%;border:1px solid #ddd}} figcaption{
 Cells of the paper marked {DAMAGED} were damaged in the printed table (PAPER-NOTES §3).
 IDZ1/parab. = QF1(optimum, IDZ=1) / QF1(3rd-degree parabola on the same route) (PAPER-NOTES §7).</p>
 {table_html(t)}
+{extra}
 <h2>Figures</h2>
 {imgs}
 </body></html>
@@ -412,8 +413,39 @@ def make_report(root: str | Path) -> Path:
         f"{DAMAGED}: damaged cell of the printed table (PAPER-NOTES §3). ratio = {qf}(optimum)/{qf}(initial); "
         f"parabola column = {qf}(optimum IDZ=1)/{qf}(3rd-degree parabola), PAPER-NOTES §7.\n")
     figs = _figures(root, out / "figures", qf)
-    (out / "index.html").write_text(_html(f"tcsim report: {man.get('experiment')}", t, qf, figs, notes_md))
+    kinks_html = ""
+    if "vehicle" in kinds and not t.empty:
+        from . import kinks as K
+
+        kt = K.kink_table(root)
+        kt.to_csv(out / "kinks.csv", index=False)
+        lines = K.summary(kt)
+        (out / "kinks.md").write_text("# Kinked against smooth curves: QF1 pointwise (the paper's Eqs. 14-15) and "
+                                      "with kink impulses (MODEL.md §2)\n\n" + "\n".join(f"- {x}" for x in lines)
+                                      + "\n\n" + K.markdown(kt) + "\n")
+        K.figure(kt, out / "figures" / "kinks.png")
+        kinks_html = _kinks_html(kt, lines)
+    (out / "index.html").write_text(_html(f"tcsim report: {man.get('experiment')}", t, qf, figs, notes_md,
+                                          kinks_html))
     return out
+
+
+def _kinks_html(kt: pd.DataFrame, lines: list[str]) -> str:
+    cols = ["number", "label", "slope_jump_start", "slope_jump_end", "QF1_pointwise", "QF1_impulse",
+            "impulse_over_pointwise", "rank_pointwise", "rank_impulse"]
+    head = ["route", "curve", "slope jump start [mm/m]", "slope jump end [mm/m]", "QF1 pointwise", "QF1 impulse",
+            "impulse / pointwise", "rank pointwise", "rank impulse"]
+    th = "".join(f"<th>{html.escape(c)}</th>" for c in head)
+    nd = {"QF1_pointwise": 5, "QF1_impulse": 5}
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(r[c], nd.get(c, 3)) if isinstance(r[c], float) else str(r[c]))}</td>"
+                                    for c in cols) + "</tr>" for _, r in kt.iterrows())
+    items = "".join(f"<li>{html.escape(x)}</li>" for x in lines)
+    return (f"<h2>Kinked against smooth curves (MODEL.md §2)</h2><p>Every curve re-simulated with the frame's "
+            f"angular-acceleration impulses at the slope jumps left out (pointwise, the paper's Eqs. 14-15 and the "
+            f"optimisations') and applied (solver.kinks=impulse). Files: <a href=\"kinks.csv\">kinks.csv</a>, "
+            f"<a href=\"kinks.md\">kinks.md</a>.</p><ul>{items}</ul><table><tr>{th}</tr>{body}</table>"
+            f'<figure><img src="figures/kinks.png" alt="kinks.png"><figcaption>QF1 of each curve, pointwise and '
+            f"with kink impulses, per route.</figcaption></figure>")
 
 
 def main(argv=None) -> int:

@@ -25,6 +25,8 @@ from pipeline.jobs import config_hash, experiment_jobs, job_from_config
 from pipeline.schema import validate
 from pipeline.store import read_metadata
 
+from conftest import route_spec
+
 REPO = Path(__file__).resolve().parents[1]
 SURR = ["model=surrogate", "runtime.progress=false", "runtime.executor=serial"]
 
@@ -320,3 +322,32 @@ def test_quick_vehicle_end_to_end(tmp_path):
     hist = pd.read_parquet(root / "histories", filters=[("curve", "=", "parabola3")])
     assert len(hist) > 100 and np.isfinite(hist["ydd_b"]).all()
     assert (root / "report" / "table4.md").exists() and (root / "report" / "index.html").exists()
+    # MODEL.md §2 headline: the parabola (kinked at both ends) re-simulated with the kink impulses
+    kt = pd.read_csv(root / "report" / "kinks.csv")
+    assert set(kt["curve"]) >= {"parabola3", "initial"} and (kt["status"] == "ok").all()
+    par = kt[kt["curve"] == "parabola3"].iloc[0]
+    spec = route_spec(1)
+    assert par["slope_jump_start"] == pytest.approx(1e3 * spec.H / spec.l0, rel=1e-9)
+    assert par["slope_jump_end"] == pytest.approx(-1e3 * spec.H / spec.l0, rel=1e-9)
+    assert par["kinked"] and par["impulse_over_pointwise"] > 2.0
+    ini = kt[kt["curve"] == "initial"].iloc[0]
+    assert not ini["kinked"] and ini["impulse_over_pointwise"] == pytest.approx(1.0, abs=0.05)
+    assert par["QF1_pointwise"] == pytest.approx(
+        float(sims[sims["curve"].astype(str) == "parabola3"]["qf_QF1"].iloc[0]), rel=1e-9)
+    assert "Kinked against smooth curves" in (root / "report" / "index.html").read_text()
+
+
+def test_slope_jumps_of_the_kink_comparison():
+    """pipeline.kinks: ramp-slope jumps H g'(0) / l0 and -H g'(1) / l0 [mm/m]
+    (parabola g = x: both H / l0; a standard y1 curve: none)."""
+    from pipeline.kinks import _slope_jumps
+    from tcsim.curves import Parabola3, PolyCurve, standard_curve
+    from tcsim.track import Route
+
+    par = _slope_jumps(Route(Parabola3(), l0=100.0, R=600.0, H=0.15))
+    assert [j.dslope for j in par] == pytest.approx([1.5, -1.5], rel=1e-12)
+    assert [j.dslope for j in _slope_jumps(Route(standard_curve(8, "y1"), l0=100.0, R=600.0, H=0.15))] == [0.0, 0.0]
+    # A3 = 1/12, A4 = 1/24: g = 6 A3 x + 12 A4 x^2 = x/2 + x^2/2 (g(1) = 1), g'(0) = 1/2, g'(1) = 3/2;
+    # H / l0 = 2 mm/m -> jumps +1 and -3 mm/m
+    got = [j.dslope for j in _slope_jumps(Route(PolyCurve({3: 1 / 12, 4: 1 / 24}), l0=50.0, R=600.0, H=0.1))]
+    assert got == pytest.approx([1.0, -3.0], rel=1e-12)
