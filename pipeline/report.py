@@ -384,7 +384,8 @@ IDZ1/parab. = QF1(optimum, IDZ=1) / QF1(3rd-degree parabola on the same route) (
 
 
 def make_report(root: str | Path) -> Path:
-    """Write table4.csv/.md, figures/*.png and index.html under root/report; returns that folder."""
+    """Write table4.csv/.md, kinks.csv/.md (vehicle model), figures/*.png and index.html under
+    root/report; returns that folder."""
     root = Path(root)
     out = root / "report"
     (out / "figures").mkdir(parents=True, exist_ok=True)
@@ -408,6 +409,10 @@ def make_report(root: str | Path) -> Path:
     failed = [r for r in recs if r.get("status") == "failed"]
     notes_md.append(f"{sum(r.get('status') == 'done' for r in recs)}/{len(jobs)} jobs done, {len(failed)} failed"
                     + (": " + ", ".join(r["job_id"] for r in failed) if failed else "") + ".")
+    vehicle_html = ""
+    if "vehicle" in kinds:
+        vnotes, vehicle_html = _vehicle_section(jobs, out)
+        notes_md += vnotes
     (out / "table4.md").write_text(
         "# Table 4 - ours beside the paper's\n\n" + "\n".join(f"- {n}" for n in notes_md) + "\n\n" + md + "\n\n"
         f"{DAMAGED}: damaged cell of the printed table (PAPER-NOTES §3). ratio = {qf}(optimum)/{qf}(initial); "
@@ -426,8 +431,58 @@ def make_report(root: str | Path) -> Path:
         K.figure(kt, out / "figures" / "kinks.png")
         kinks_html = _kinks_html(kt, lines)
     (out / "index.html").write_text(_html(f"tcsim report: {man.get('experiment')}", t, qf, figs, notes_md,
-                                          kinks_html))
+                                          kinks_html + vehicle_html))
     return out
+
+
+def _flat(d: dict, pre: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{pre}{k}."))
+        else:
+            out[f"{pre}{k}"] = v
+    return out
+
+
+def _vehicle_section(jobs: list, out: Path) -> tuple[list[str], str]:
+    """Notes naming the vehicle as ASSUMED (MODEL.md §4) with its differences
+    from MODEL.md's set (conf/vehicle/hsfv1_literal.yaml), and the html of
+    its straight-track stability (tcsim.modal: linear modes 5-60 m/s,
+    figures/stability.png)."""
+    from tcsim import modal
+
+    from .config import compose
+    from .model import Model
+    from .schema import validate
+
+    cfg = next(j["config"] for j in jobs if j["config"]["model"]["kind"] == "vehicle")
+    veh = cfg["vehicle"]
+    from omegaconf import OmegaConf
+
+    ref = OmegaConf.to_container(compose(["vehicle=hsfv1_literal"]).vehicle, resolve=True)
+    a, b = _flat(veh), _flat(ref)
+    diff = [f"{k} = {a.get(k)!r} (MODEL.md: {b.get(k)!r})" for k in sorted(set(a) | set(b))
+            if k != "name" and a.get(k) != b.get(k)]
+    notes = [f"Vehicle `{veh.get('name')}`: ASSUMED parameters (MODEL.md §4; the paper's own data, Zboinski 2012, "
+             f"are not available). Differences from MODEL.md's set: " + ("; ".join(diff) if diff else "none") + "."]
+    vehicle, track, contact, solver = Model(validate(cfg))._vehicle_inputs()
+    speeds = np.arange(5.0, 60.01, 1.0)
+    sw = modal.stability_sweep(vehicle, track, contact, solver, speeds)
+    vc = sw["v_crit_linear"]
+    least = min(sw["least"], key=lambda m: m.zeta)
+    v_least = float(sw["speeds"][sw["least"].index(least)])
+    crit = (f"linear critical speed {vc:.1f} m/s" if math.isfinite(vc) else
+            f"no unstable lateral mode from {speeds[0]:g} to {speeds[-1]:g} m/s")
+    notes.append(f"Straight-track stability of this vehicle (tcsim.modal, linearised): {crit}; least damping ratio "
+                 f"{least.zeta:.3f} ({least.f_hz:.2f} Hz, {least.label}, at {v_least:g} m/s).")
+    modal._plot(out / "figures" / "stability.png", sw, f"vehicle {veh.get('name')}: lateral modes on straight "
+                f"track, linearised (tcsim.modal)")
+    html_ = ('<h2>Vehicle</h2><ul>' + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"
+             '<figure><img src="figures/stability.png" alt="stability.png"><figcaption>Damping ratio and '
+             "frequency of the lateral modes against speed (dotted: the route speeds); below zero a mode grows "
+             "(hunting).</figcaption></figure>")
+    return notes, html_
 
 
 def _kinks_html(kt: pd.DataFrame, lines: list[str]) -> str:

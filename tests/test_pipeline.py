@@ -335,6 +335,10 @@ def test_quick_vehicle_end_to_end(tmp_path):
     assert par["QF1_pointwise"] == pytest.approx(
         float(sims[sims["curve"].astype(str) == "parabola3"]["qf_QF1"].iloc[0]), rel=1e-9)
     assert "Kinked against smooth curves" in (root / "report" / "index.html").read_text()
+    # the vehicle is marked as assumed, with its differences from MODEL.md's set, and its stability shown
+    t4 = (root / "report" / "table4.md").read_text()
+    assert "Vehicle `hsfv1`: ASSUMED" in t4 and "suspension.c_y = 45000.0 (MODEL.md: 15000.0)" in t4
+    assert "no unstable lateral mode" in t4 and (root / "report" / "figures" / "stability.png").exists()
 
 
 def test_slope_jumps_of_the_kink_comparison():
