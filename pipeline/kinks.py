@@ -33,10 +33,13 @@ READINGS = ("pointwise", "impulse")
 
 
 def _route_configs(man: dict) -> dict:
-    """route name -> the config of one of its jobs (a parabola simulation if there is one)."""
+    """route name -> the config of one of its vehicle-model jobs (a parabola
+    simulation if there is one)."""
     out = {}
     for j in man.get("jobs", []):
         cfg = j["config"]
+        if cfg["model"]["kind"] != "vehicle":
+            continue
         name = cfg["route"]["name"]
         if name not in out or cfg["job"].get("curve") == "parabola3":
             out[name] = cfg
@@ -50,10 +53,10 @@ def _curves(route_name: str, spec, opt: pd.DataFrame):
     out = [("3rd-degree parabola", "parabola3", Parabola3()),
            (f"initial {spec.initial} (n={spec.degree})", "initial", standard_curve(spec.degree, spec.initial))]
     if not opt.empty:
+        from .report import _coeffs_of
         rows = opt[opt["route"] == route_name].sort_values(["idz", "initial"])
-        cols = [c for c in opt.columns if c[:1] == "A" and c[1:].isdigit()]
         for _, r in rows.iterrows():
-            coeffs = {int(c[1:]): float(r[c]) for c in cols if not math.isnan(float(r[c]))}
+            coeffs = {p: a for p, a in _coeffs_of(r, opt.columns).items() if not math.isnan(a)}
             out.append((f"optimum IDZ={int(r['idz'])} from {r['initial']}", f"optimum-idz{int(r['idz'])}-{r['initial']}",
                         PolyCurve(coeffs)))
     return out
@@ -80,7 +83,7 @@ def kink_table(root: str | Path, *, progress: bool = False) -> pd.DataFrame:
 
     root = Path(root)
     man = _manifest(root)
-    cfgs = {k: c for k, c in _route_configs(man).items() if c["model"]["kind"] == "vehicle"}
+    cfgs = _route_configs(man)
     if not cfgs:
         return pd.DataFrame()
     opt = _read(root, "optimum")
@@ -103,7 +106,8 @@ def kink_table(root: str | Path, *, progress: bool = False) -> pd.DataFrame:
         jumps = {k.s: k.dslope for k in _slope_jumps(route)}
         row = {"route": name, "number": spec.number, "curve": kind, "label": label,
                "slope_jump_start": jumps.get(route.tc_start, 0.0), "slope_jump_end": jumps.get(route.tc_end, 0.0)}
-        row["kinked"] = bool(abs(row["slope_jump_start"]) > 1e-6 or abs(row["slope_jump_end"]) > 1e-6)
+        tol = KINK_TOL * 1e3 * spec.H / spec.l0
+        row["kinked"] = bool(abs(row["slope_jump_start"]) > tol or abs(row["slope_jump_end"]) > tol)
         row["frame_rate_jumps"] = len(route.kinks())
         status = []
         for reading in READINGS:
@@ -118,8 +122,10 @@ def kink_table(root: str | Path, *, progress: bool = False) -> pd.DataFrame:
         row["status"] = "ok" if all(s == "ok" for s in status) else "; ".join(s for s in status if s != "ok")
         rows.append(row)
     df = pd.DataFrame(rows)
+    ok = df["status"] == "ok"          # rank only curves simulated in both readings: the same set both ways
     for reading in READINGS:
-        df[f"rank_{reading}"] = df.groupby("route")[f"QF1_{reading}"].rank(method="min").astype("Int64")
+        df[f"rank_{reading}"] = df[f"QF1_{reading}"].where(ok).groupby(df["route"]).rank(method="min") \
+            .astype("Int64")
     return df
 
 
@@ -132,11 +138,12 @@ class _Jump:
 def _slope_jumps(route) -> list[_Jump]:
     """Ramp-slope jumps at the TC ends [mm/m]: H (g'(0) - 0) / l0 at the start,
     H (0 - g'(1)) / l0 at the end (the straight and the circular curve have
-    constant superelevation)."""
+    constant superelevation). Values below 1e-9 of the parabola's jump
+    H / l0 are round-off of exact zeros and reported as 0."""
     g1 = route.shape.dg(np.array([0.0, 1.0]), 1)
     k = 1e3 * route.H / route.l0
     jumps = [k * float(g1[0]), -k * float(g1[1])]
-    jumps = [0.0 if abs(j) < 1e-9 * max(k, 1e-300) else j for j in jumps]   # round-off of exact zeros
+    jumps = [0.0 if abs(j) < 1e-9 * k else j for j in jumps]
     return [_Jump(route.tc_start, jumps[0]), _Jump(route.tc_end, jumps[1])]
 
 
@@ -146,6 +153,8 @@ def figure(df: pd.DataFrame, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     routes = list(dict.fromkeys(df["route"]))
+    if not routes:
+        return
     ncol = min(3, len(routes))
     nrow = int(math.ceil(len(routes) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.6 * nrow), squeeze=False)
@@ -168,12 +177,15 @@ def figure(df: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+
 SWAP_MIN = 0.01   # relative QF1 difference below which a change of order is not counted [-]
+                  # (QF1 of one curve moves by ~0.1-0.2 % with the Jacobian refresh schedule: 1 % is well above)
+KINK_TOL = 1e-4   # slope jump, relative to the parabola's H / l0, from which a curve counts as kinked [-]
 
 
 def _swaps(df: pd.DataFrame) -> list[tuple]:
     """(route number, curve a, curve b): a better than b pointwise, worse with
-    impulses, and the two more than SWAP_MIN apart under either reading."""
+    impulses, and the two more than SWAP_MIN apart under both readings."""
     out = []
     for _, g in df.groupby("route", sort=False):
         rows = list(g.itertuples())
@@ -182,7 +194,7 @@ def _swaps(df: pd.DataFrame) -> list[tuple]:
                 pa, pb, ia, ib = a.QF1_pointwise, b.QF1_pointwise, a.QF1_impulse, b.QF1_impulse
                 if not (pa < pb and ia > ib):
                     continue
-                if abs(pa - pb) > SWAP_MIN * min(pa, pb) or abs(ia - ib) > SWAP_MIN * min(ia, ib):
+                if abs(pa - pb) > SWAP_MIN * min(pa, pb) and abs(ia - ib) > SWAP_MIN * min(ia, ib):
                     out.append((a.number, a.label, b.label))
     return out
 
@@ -206,6 +218,11 @@ def summary(df: pd.DataFrame) -> list[str]:
     if df.empty:
         return []
     out = []
+    failed = df[df["status"] != "ok"]
+    if len(failed):
+        out.append(f"{len(failed)} curve(s) failed in at least one reading and are not ranked: "
+                   + "; ".join(f"route {r.number} {r.label}: {r.status}" for r in failed.itertuples()) + ".")
+    df = df[df["status"] == "ok"]
     par = df[df["curve"] == "parabola3"]
     if len(par):
         out.append(f"3rd-degree parabola: QF1 with kink impulses {par['impulse_over_pointwise'].min():.2f}-"
@@ -217,7 +234,7 @@ def summary(df: pd.DataFrame) -> list[str]:
     n_routes = df["route"].nunique()
     if swaps:
         out.append(f"Order reversed by the kink impulses (QF1 differing by more than {100 * SWAP_MIN:g} % under "
-                   f"either reading) on {len({s[0] for s in swaps})} of {n_routes} routes: "
+                   f"both readings) on {len({s[0] for s in swaps})} of {n_routes} routes: "
                    + "; ".join(f"route {n}: {a} ahead of {b} pointwise, behind it with impulses"
                                for n, a, b in swaps) + ".")
     else:
@@ -225,10 +242,13 @@ def summary(df: pd.DataFrame) -> list[str]:
                    f"({n_routes} routes).")
     smooth = df[~df["kinked"]]
     if len(smooth):
-        dev = float(np.nanmax(np.abs(smooth["impulse_over_pointwise"] - 1.0)))
-        out.append(f"Curves without a slope jump: the readings agree within {100 * dev:.2g} % (what is left: "
-                   f"pitch-rate jumps where the centre line's vertical curvature jumps, which excite the body's "
-                   f"lightly damped pitch/longitudinal mode).")
+        dev = float(np.max(np.abs(smooth["impulse_over_pointwise"] - 1.0)))
+        why = ""
+        if (smooth["frame_rate_jumps"] > 0).any():
+            why = (" (where they differ: pitch-rate jumps at a jump of the centre line's vertical curvature, "
+                   "which excite the body's lightly damped pitch/longitudinal mode, or a slope jump below "
+                   f"{KINK_TOL:g} H/l0)")
+        out.append(f"Curves without a slope jump: the readings agree within {100 * dev:.2g} %{why}.")
     return out
 
 

@@ -409,12 +409,16 @@ def make_report(root: str | Path) -> Path:
     failed = [r for r in recs if r.get("status") == "failed"]
     notes_md.append(f"{sum(r.get('status') == 'done' for r in recs)}/{len(jobs)} jobs done, {len(failed)} failed"
                     + (": " + ", ".join(r["job_id"] for r in failed) if failed else "") + ".")
-    vehicle_html = ""
+    vehicle_html, vnotes = "", []
     if "vehicle" in kinds:
-        vnotes, vehicle_html = _vehicle_section(jobs, out)
-        notes_md += vnotes
+        try:
+            vnotes, vehicle_html = _vehicle_section(jobs, out)
+        except Exception as e:  # noqa: BLE001 -- the report is still written, with the reason
+            vnotes = [f"Vehicle section failed: {type(e).__name__}: {e}"]
+            vehicle_html = f"<h2>Vehicle</h2><p class=\"warn\">{html.escape(vnotes[0])}</p>"
     (out / "table4.md").write_text(
-        "# Table 4 - ours beside the paper's\n\n" + "\n".join(f"- {n}" for n in notes_md) + "\n\n" + md + "\n\n"
+        "# Table 4 - ours beside the paper's\n\n" + "\n".join(f"- {n}" for n in notes_md + vnotes) + "\n\n" + md
+        + "\n\n"
         f"{DAMAGED}: damaged cell of the printed table (PAPER-NOTES §3). ratio = {qf}(optimum)/{qf}(initial); "
         f"parabola column = {qf}(optimum IDZ=1)/{qf}(3rd-degree parabola), PAPER-NOTES §7.\n")
     figs = _figures(root, out / "figures", qf)
@@ -422,14 +426,18 @@ def make_report(root: str | Path) -> Path:
     if "vehicle" in kinds and not t.empty:
         from . import kinks as K
 
-        kt = K.kink_table(root)
-        kt.to_csv(out / "kinks.csv", index=False)
-        lines = K.summary(kt)
-        (out / "kinks.md").write_text("# Kinked against smooth curves: QF1 pointwise (the paper's Eqs. 14-15) and "
-                                      "with kink impulses (MODEL.md §2)\n\n" + "\n".join(f"- {x}" for x in lines)
-                                      + "\n\n" + K.markdown(kt) + "\n")
-        K.figure(kt, out / "figures" / "kinks.png")
-        kinks_html = _kinks_html(kt, lines)
+        try:
+            kt = K.kink_table(root)
+            lines = K.summary(kt)
+            kt.to_csv(out / "kinks.csv", index=False)
+            (out / "kinks.md").write_text("# Kinked against smooth curves: QF1 pointwise (the paper's Eqs. 14-15) "
+                                          "and with kink impulses (MODEL.md §2)\n\n"
+                                          + "\n".join(f"- {x}" for x in lines) + "\n\n" + K.markdown(kt) + "\n")
+            K.figure(kt, out / "figures" / "kinks.png")
+            kinks_html = _kinks_html(kt, lines)
+        except Exception as e:  # noqa: BLE001 -- the report is still written, with the reason
+            kinks_html = (f"<h2>Kinked against smooth curves (MODEL.md §2)</h2><p class=\"warn\">the comparison "
+                          f"failed: {html.escape(f'{type(e).__name__}: {e}')}</p>")
     (out / "index.html").write_text(_html(f"tcsim report: {man.get('experiment')}", t, qf, figs, notes_md,
                                           kinks_html + vehicle_html))
     return out
@@ -456,32 +464,47 @@ def _vehicle_section(jobs: list, out: Path) -> tuple[list[str], str]:
     from .model import Model
     from .schema import validate
 
-    cfg = next(j["config"] for j in jobs if j["config"]["model"]["kind"] == "vehicle")
-    veh = cfg["vehicle"]
     from omegaconf import OmegaConf
 
-    ref = OmegaConf.to_container(compose(["vehicle=hsfv1_literal"]).vehicle, resolve=True)
-    a, b = _flat(veh), _flat(ref)
-    diff = [f"{k} = {a.get(k)!r} (MODEL.md: {b.get(k)!r})" for k in sorted(set(a) | set(b))
-            if k != "name" and a.get(k) != b.get(k)]
-    notes = [f"Vehicle `{veh.get('name')}`: ASSUMED parameters (MODEL.md §4; the paper's own data, Zboinski 2012, "
-             f"are not available). Differences from MODEL.md's set: " + ("; ".join(diff) if diff else "none") + "."]
-    vehicle, track, contact, solver = Model(validate(cfg))._vehicle_inputs()
-    speeds = np.arange(5.0, 60.01, 1.0)
-    sw = modal.stability_sweep(vehicle, track, contact, solver, speeds)
-    vc = sw["v_crit_linear"]
-    least = min(sw["least"], key=lambda m: m.zeta)
-    v_least = float(sw["speeds"][sw["least"].index(least)])
-    crit = (f"linear critical speed {vc:.1f} m/s" if math.isfinite(vc) else
-            f"no unstable lateral mode from {speeds[0]:g} to {speeds[-1]:g} m/s")
-    notes.append(f"Straight-track stability of this vehicle (tcsim.modal, linearised): {crit}; least damping ratio "
-                 f"{least.zeta:.3f} ({least.f_hz:.2f} Hz, {least.label}, at {v_least:g} m/s).")
-    modal._plot(out / "figures" / "stability.png", sw, f"vehicle {veh.get('name')}: lateral modes on straight "
-                f"track, linearised (tcsim.modal)")
+    ref = _flat(OmegaConf.to_container(compose(["vehicle=hsfv1_literal"]).vehicle, resolve=True))
+    distinct = {}
+    for j in jobs:
+        c = j["config"]
+        if c["model"]["kind"] == "vehicle":
+            key = json.dumps({g: c[g] for g in ("vehicle", "track", "contact", "solver")}, sort_keys=True,
+                             default=str)
+            distinct.setdefault(key, c)
+    notes, figs = [], []
+    for i, cfg in enumerate(distinct.values()):
+        veh = cfg["vehicle"]
+        a = _flat(veh)
+        diff = [f"{k} = {a.get(k)!r} (MODEL.md: {ref.get(k)!r})" for k in sorted(set(a) | set(ref))
+                if k != "name" and a.get(k) != ref.get(k)]
+        notes.append(f"Vehicle `{veh.get('name')}`: ASSUMED parameters (MODEL.md §4; the paper's own data, "
+                     f"Zboinski 2012, are not available). Differences from MODEL.md's set: "
+                     + ("; ".join(diff) if diff else "none") + ".")
+        vehicle, track, contact, solver = Model(validate(cfg))._vehicle_inputs()
+        speeds = np.arange(5.0, 60.01, 1.0)
+        sw = modal.stability_sweep(vehicle, track, contact, solver, speeds)
+        vc = sw["v_crit_linear"]
+        least = min(sw["least"], key=lambda m: m.zeta)
+        v_least = float(sw["speeds"][sw["least"].index(least)])
+        if not math.isfinite(vc):
+            crit = f"no unstable lateral mode from {speeds[0]:g} to {speeds[-1]:g} m/s"
+        elif vc == speeds[0]:
+            crit = f"linear critical speed <= {vc:g} m/s (unstable at the sweep's lowest speed)"
+        else:
+            crit = f"linear critical speed {vc:.1f} m/s"
+        notes.append(f"Straight-track stability of `{veh.get('name')}` (tcsim.modal, linearised): {crit}; least "
+                     f"damping ratio {least.zeta:.3f} ({least.f_hz:.2f} Hz, {least.label}, at {v_least:g} m/s).")
+        name = "stability.png" if i == 0 else f"stability_{i + 1}.png"
+        modal._plot(out / "figures" / name, sw, f"vehicle {veh.get('name')}: lateral modes on straight track, "
+                    f"linearised (tcsim.modal)")
+        figs.append(name)
     html_ = ('<h2>Vehicle</h2><ul>' + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"
-             '<figure><img src="figures/stability.png" alt="stability.png"><figcaption>Damping ratio and '
-             "frequency of the lateral modes against speed (dotted: the route speeds); below zero a mode grows "
-             "(hunting).</figcaption></figure>")
+             + "".join(f'<figure><img src="figures/{n}" alt="{n}"><figcaption>Damping ratio and frequency of the '
+                       "lateral modes against speed (dotted: the route speeds); below zero a mode grows "
+                       "(hunting).</figcaption></figure>" for n in figs))
     return notes, html_
 
 

@@ -64,10 +64,19 @@ def dof_masses(vehicle, track) -> np.ndarray:
 def _check_dofs(dofs):
     if dofs is None:
         return np.arange(NQ)
-    idx = np.asarray(sorted(set(int(i) for i in dofs)))
-    if idx.size == 0 or idx[0] < 0 or idx[-1] >= NQ:
-        raise ValueError(f"dofs must be indices 0..{NQ - 1} (tcsim.modal.DOF_NAMES); got {list(dofs)!r}")
-    return idx
+    dofs = list(dofs)
+    if not dofs or not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) and 0 <= i < NQ
+                           for i in dofs):
+        raise ValueError(f"dofs must be a non-empty list of integer indices 0..{NQ - 1} (tcsim.modal.DOF_NAMES); "
+                         f"got {dofs!r}")
+    return np.asarray(sorted(set(int(i) for i in dofs)))
+
+
+def _check_speed(v):
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(float(v)) and v > 0):
+        raise ValueError(f"speed v must be a finite number > 0 m/s; got {v!r}")
+    return float(v)
 
 
 def linearise(vehicle, track, contact, solver, v: float, *, dofs: Sequence[int] | None = None,
@@ -82,8 +91,7 @@ def linearise(vehicle, track, contact, solver, v: float, *, dofs: Sequence[int] 
     Returns (A (2n, 2n) over [q_dofs, u_dofs], equilibrium state (36,), dofs).
     """
     from .simulate import _prepare, _rhs, static_equilibrium, straight_route
-    if not (isinstance(v, (int, float)) and v > 0):
-        raise ValueError(f"speed v must be a number > 0 m/s; got {v!r}")
+    v = _check_speed(v)
     if not (h_q > 0 and h_u > 0):
         raise ValueError(f"difference steps h_q, h_u must be > 0; got {h_q!r}, {h_u!r}")
     idx = _check_dofs(dofs)
@@ -137,7 +145,9 @@ class Mode:
 def modes(vehicle, track, contact, solver, v: float, *, dofs=None, f_max: float | None = None, **kw) -> list[Mode]:
     """Modes of the model linearised at v [m/s] (see `linearise`), sorted by
     frequency; oscillatory pairs once (omega_d > 0), real eigenvalues as
-    f_hz = 0. f_max [Hz]: keep only modes up to this frequency."""
+    f_hz = 0. f_max [Hz]: keep only modes up to this frequency (> 0)."""
+    if f_max is not None and not f_max > 0:
+        raise ValueError(f"f_max must be > 0 Hz (or None: every mode); got {f_max!r}")
     A, _, idx = linearise(vehicle, track, contact, solver, v, dofs=dofs, **kw)
     n = idx.size
     lam, vec = np.linalg.eig(A)
@@ -147,10 +157,10 @@ def modes(vehicle, track, contact, solver, v: float, *, dofs=None, f_max: float 
     out = []
     for k in np.argsort(np.abs(lam.imag) + 1e-9 * np.abs(lam.real)):
         lk = complex(lam[k])
-        if lk.imag < -1e-9 * max(1.0, abs(lk)):
-            continue                                   # the conjugate of a pair already kept
+        if lk.imag < 0.0:
+            continue                                   # the conjugate of a pair already kept (LAPACK: exact pairs)
         q = vec[:n, k]
-        e = m * np.abs(lk * q) ** 2 if abs(lk) > 0 else m * np.abs(q) ** 2
+        e = m * np.abs(q) ** 2                         # (M2); the common factor |lambda|^2 cancels
         tot = float(np.sum(e))
         e = e / tot if tot > 0 else e
         order = np.argsort(e)[::-1]
@@ -169,19 +179,24 @@ def stability_sweep(vehicle, track, contact, solver, speeds: Sequence[float], *,
     """Lateral modes up to f_max [Hz] at each speed [m/s].
 
     Returns a dict: speeds (array), modes (list of lists of Mode, lateral
-    share > 0.5), sigma_max [1/s] (largest real part among them per speed),
-    least (the least damped lateral Mode per speed), v_crit_linear [m/s] (the
+    share > 0.5), sigma_max [1/s] (largest real part among them per speed,
+    real eigenvalues included), least (the oscillatory lateral Mode of
+    smallest damping ratio per speed), v_crit_linear [m/s] (the
     lowest speed of the grid whose sigma_max > 0, refined by bisection to
     0.05 m/s from the grid point below; the first grid speed itself if that
     is unstable; inf if none) and bands [(v_from,
     v_to)] of the unstable grid stretches (edges at grid points).
     """
-    speeds = np.asarray(sorted(float(v) for v in speeds))
-    if speeds.size == 0 or speeds[0] <= 0:
-        raise ValueError(f"speeds must be > 0 m/s; got {list(speeds)!r}")
+    speeds = list(speeds)
+    if not speeds:
+        raise ValueError("speeds must be a non-empty list of speeds > 0 m/s; got an empty one")
+    speeds = np.asarray(sorted(_check_speed(v) for v in speeds))
 
     def lateral(v):
-        return [md for md in modes(vehicle, track, contact, solver, float(v), f_max=f_max) if md.lateral > 0.5]
+        ms = [md for md in modes(vehicle, track, contact, solver, float(v), f_max=f_max) if md.lateral > 0.5]
+        if not any(md.f_hz > 0 for md in ms):
+            raise ValueError(f"no oscillatory lateral mode up to f_max = {f_max!r} Hz at {v:g} m/s; raise f_max")
+        return ms
 
     it = speeds
     if progress:
@@ -191,22 +206,17 @@ def stability_sweep(vehicle, track, contact, solver, speeds: Sequence[float], *,
     for v in it:
         ms = lateral(v)
         all_modes.append(ms)
-        least.append(max(ms, key=lambda md: md.lam.real))
-    sig = np.array([md.lam.real for md in least])
+        least.append(min((md for md in ms if md.f_hz > 0), key=lambda md: md.zeta))
+    sig = np.array([max(md.lam.real for md in ms) for ms in all_modes])
     bad = sig > 0
     v_crit = math.inf
     if np.any(bad):
+        from .simulate import _bisect
         k = int(np.argmax(bad))
         v_crit = float(speeds[k])
         if k > 0:
-            lo, hi = float(speeds[k - 1]), float(speeds[k])
-            while hi - lo > 0.05:
-                mid = 0.5 * (lo + hi)
-                if max(md.lam.real for md in lateral(mid)) > 0:
-                    hi = mid
-                else:
-                    lo = mid
-            v_crit = hi
+            v_crit = _bisect(lambda v: max(md.lam.real for md in lateral(v)) > 0, float(speeds[k - 1]),
+                             float(speeds[k]), 0.05)[1]
     bands, start = [], None
     for v, b in zip(speeds, bad):
         if b and start is None:
@@ -255,7 +265,8 @@ def _plot(path, sweep, title, v_marks=(24.26, 30.79)):
     vc = sweep["v_crit_linear"]
     if math.isfinite(vc):
         a1.axvline(vc, color="k", ls="--", lw=0.8, label=f"linear critical speed {vc:.1f} m/s")
-    a1.set_ylim(-0.1, min(1.0, max(0.3, 1.1 * max((md.zeta for ms in sweep["modes"] for md in ms), default=0.3))))
+    zs = [md.zeta for ms in sweep["modes"] for md in ms if md.f_hz > 0]
+    a1.set_ylim(min(-0.1, 1.1 * min(zs, default=0.0)), min(1.0, max(0.3, 1.1 * max(zs, default=0.3))))
     a1.set_ylabel("damping ratio zeta [-]")
     a2.set_ylabel("frequency [Hz]")
     a2.set_xlabel("speed v [m/s] (dotted: route speeds)")
@@ -265,6 +276,7 @@ def _plot(path, sweep, title, v_marks=(24.26, 30.79)):
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -287,6 +299,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.f_max <= 0:
         ap.error(f"--f-max must be > 0 Hz; got {args.f_max}")
+    bad_v = [v for v in args.v or [] if not (math.isfinite(v) and v > 0)]
+    if bad_v:
+        ap.error(f"--v must be a finite speed > 0 m/s; got {bad_v[0]}")
     from .simulate import load_defaults
     vehicle, track, table, solver, _ = load_defaults(list(args.set))
     head = (f"vehicle {vehicle.name} (c_y = {vehicle.suspension.c_y:g} N s/m per corner), tread contact "

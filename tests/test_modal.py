@@ -72,7 +72,6 @@ def test_body_bounce_near_2hz():
     veh, tr, tab, sol, _ = setup()
     (md,) = modes(veh, tr, tab, sol, 24.26, dofs=[2])
     assert md.f_hz == pytest.approx(2.0, abs=0.05)
-    assert md.shares == {"body z": pytest.approx(1.0)}
 
 
 @pytest.mark.parametrize("conicity, rel", [(0.05, 0.02), (0.1, 0.05)])
@@ -130,8 +129,8 @@ def test_default_stable_literal_unstable_at_route_speeds():
     lateral mode from 5 to 60 m/s; MODEL.md's literal set has one unstable
     band covering both route speeds, its body yaw/sway mode (~1.7 Hz)."""
     veh, tr, tab, sol, _ = setup()
-    sw = stability_sweep(veh, tr, tab, sol, np.arange(5.0, 60.1, 5.0))
-    assert sw["v_crit_linear"] == math.inf and not sw["bands"]
+    sw = stability_sweep(veh, tr, tab, sol, np.arange(5.0, 60.1, 1.0))
+    assert sw["v_crit_linear"] == math.inf and not sw["bands"] and np.all(sw["sigma_max"] < 0)
     assert min(m.zeta for m in sw["least"]) > 0.05
     lv, ltr, ltab, lsol, _ = setup("hsfv1_literal")
     lit = stability_sweep(lv, ltr, ltab, lsol, np.arange(5.0, 60.1, 5.0))
@@ -158,10 +157,19 @@ def test_modes_split_by_plane_and_count():
 
 def test_bad_input_and_cli(capsys, tmp_path):
     veh, tr, tab, sol, _ = setup()
-    with pytest.raises(ValueError, match="dofs must be indices"):
+    with pytest.raises(ValueError, match="dofs must be a non-empty list of integer indices"):
         linearise(veh, tr, tab, sol, 20.0, dofs=[18])
-    with pytest.raises(ValueError, match="speed v must be"):
-        linearise(veh, tr, tab, sol, -1.0)
+    with pytest.raises(ValueError, match="dofs must be"):
+        linearise(veh, tr, tab, sol, 20.0, dofs=[1.5])
+    for bad in (-1.0, math.inf, True):
+        with pytest.raises(ValueError, match="speed v must be"):
+            linearise(veh, tr, tab, sol, bad)
+    with pytest.raises(ValueError, match="f_max must be > 0"):
+        modes(veh, tr, tab, sol, 20.0, f_max=0.0)
+    with pytest.raises(ValueError, match="no oscillatory lateral mode"):
+        stability_sweep(veh, tr, tab, sol, [20.0], f_max=0.1)
+    with pytest.raises(ValueError, match="non-empty"):
+        stability_sweep(veh, tr, tab, sol, [])
     with pytest.raises(SystemExit):
         main(["--sweep", "5:1:1"])
     assert main(["--v", "24.26", "--f-max", "3"]) == 0

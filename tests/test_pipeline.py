@@ -335,6 +335,9 @@ def test_quick_vehicle_end_to_end(tmp_path):
     assert par["QF1_pointwise"] == pytest.approx(
         float(sims[sims["curve"].astype(str) == "parabola3"]["qf_QF1"].iloc[0]), rel=1e-9)
     assert "Kinked against smooth curves" in (root / "report" / "index.html").read_text()
+    for _, o in opt.iterrows():   # the stored optima, re-simulated pointwise, give the stored QF1
+        k = kt[kt["curve"] == f"optimum-idz{int(o['idz'])}-{o['initial']}"].iloc[0]
+        assert k["QF1_pointwise"] == pytest.approx(float(o["f_best"]), rel=1e-9)
     # the vehicle is marked as assumed, with its differences from MODEL.md's set, and its stability shown
     t4 = (root / "report" / "table4.md").read_text()
     assert "Vehicle `hsfv1`: ASSUMED" in t4 and "suspension.c_y = 45000.0 (MODEL.md: 15000.0)" in t4
@@ -355,3 +358,36 @@ def test_slope_jumps_of_the_kink_comparison():
     # H / l0 = 2 mm/m -> jumps +1 and -3 mm/m
     got = [j.dslope for j in _slope_jumps(Route(PolyCurve({3: 1 / 12, 4: 1 / 24}), l0=50.0, R=600.0, H=0.1))]
     assert got == pytest.approx([1.0, -3.0], rel=1e-12)
+
+
+def _kt(rows):
+    cols = ["route", "number", "curve", "label", "slope_jump_start", "slope_jump_end", "kinked", "frame_rate_jumps",
+            "QF1_pointwise", "QF1_impulse", "status"]
+    df = pd.DataFrame([dict(zip(cols, r)) for r in rows])
+    df["impulse_over_pointwise"] = df["QF1_impulse"] / df["QF1_pointwise"]
+    ok = df["status"] == "ok"
+    for reading in ("pointwise", "impulse"):
+        df[f"rank_{reading}"] = df[f"QF1_{reading}"].where(ok).groupby(df["route"]).rank(method="min") \
+            .astype("Int64")
+    return df
+
+
+def test_kink_summary_counts_only_clear_swaps_and_reports_failures():
+    """pipeline.kinks.summary: a swap needs more than 1 % between the two
+    curves under both readings; failed curves are named and not ranked."""
+    from pipeline.kinks import _swaps, summary
+
+    df = _kt([
+        ("r1", 1, "parabola3", "parabola", 1.0, -1.0, True, 2, 0.008, 0.028, "ok"),
+        ("r1", 1, "initial", "initial", 0.0, 0.0, False, 0, 0.0050, 0.0050, "ok"),
+        ("r1", 1, "optimum-idz1-y1", "opt1", 0.1, -0.1, True, 2, 0.0048, 0.0065, "ok"),   # clear swap with initial
+        ("r1", 1, "optimum-idz2-y1", "opt2", 0.0, 0.0, False, 0, 0.00499, 0.00501, "ok"),  # 0.2 %: not counted
+        ("r2", 2, "parabola3", "parabola", 1.0, -1.0, True, 2, 0.007, 0.02, "ok"),
+        ("r2", 2, "initial", "initial", 0.0, 0.0, False, 0, float("nan"), float("nan"), "impulse: diverged (x)"),
+    ])
+    assert _swaps(df) == [(1, "opt1", "initial"), (1, "opt1", "opt2")]
+    assert df["rank_pointwise"].isna().sum() == 1
+    text = " ".join(summary(df))
+    assert "1 curve(s) failed" in text and "route 2 initial: impulse: diverged" in text
+    assert "on 1 of 2 routes" in text and "opt1 ahead of initial" in text
+    assert "agree within 0.4 %" in text and "pitch-rate" not in text

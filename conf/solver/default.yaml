@@ -29,4 +29,5 @@ tread_contact: multi       # multi: the table's three tread candidates per wheel
                            # (two-point contact handled, MODEL.md §3; tcsim.vehicle.pack_contact) | single: one tread
                            # candidate per wheel (the rigid table's touching point). With multi the small-amplitude
                            # conicity drops (~0.05 at 1 mm); MODEL.md's literal set (vehicle=hsfv1_literal, c_y = 15 kN s/m)
-                           # hunts at 24.26 and 30.79 m/s with either variant (conf/vehicle/hsfv1.yaml, docs/dynamics.md).
+                           # is linearly unstable at the route speeds with either variant (conf/vehicle/hsfv1.yaml,
+                           # docs/dynamics.md, Stability).

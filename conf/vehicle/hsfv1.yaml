@@ -32,9 +32,10 @@ suspension:
                       # (15 kN s/m): with 15 the body yaw/sway mode (~1.7 Hz) is LINEARLY UNSTABLE from 15.9 to
                       # ~47 m/s (python -m tcsim.modal --sweep 5:60:1 --set vehicle=hsfv1_literal; zeta -0.04 at
                       # 24.26 m/s), so the car hunts from 1 mm at both route speeds (5-6 mm limit cycle) and
-                      # MODEL.md §6 check 3 fails; it does so for every tread-contact variant, for either spin
-                      # and on an exact cone of conicity 0.05-0.3 as well (docs/dynamics.md, Stability), i.e. it
-                      # is the parameter set, not the S1002/UIC60 contact. Threshold: linearly stable from
-                      # ~25, non-linearly (no limit cycle from 5 mm, 10-100 m/s) from ~30 kN s/m; 45 leaves a
-                      # margin (least damping ratio 0.096 over 5-80 m/s).
+                      # MODEL.md §6 check 3 fails. It is the parameter set, not the S1002/UIC60 contact: the
+                      # mode is linearly unstable at the route speeds with the single-point tread contact too
+                      # (from 21.2 m/s; there a 5 mm start hunts up to 29.4 m/s), with either spin, and on an
+                      # exact cone of conicity 0.1-0.3 (docs/dynamics.md, Stability). Threshold: linearly
+                      # stable from ~23, non-linearly (no limit cycle from 5 mm, 10-100 m/s) from ~30 kN s/m;
+                      # 45 leaves a margin (least damping ratio 0.096 over 5-80 m/s).
   c_z: 2.0e4          # vertical damping per corner [N s/m] (ASSUMPTION)
