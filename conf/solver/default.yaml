@@ -1,7 +1,9 @@
 # Integrator and run control of tcsim.simulate (SolverParams).
 # ROS2 Rosenbrock-W (Verwer et al. 1999) with an embedded error estimate;
 # convergence checked in tests/test_simulate.py (MODEL.md §6 check 6).
-step: 0.0015         # nominal (largest) step [s]
+step: 0.0015         # nominal (largest) step [s]. 2.0 ms was tried (2026-12-13): 20 % faster and the initial curves of
+                     # routes 1-6 within 0.15 % of the reference (4x finer step, 100x tighter tolerances), but the
+                     # kinked parabola on routes 3/4 then errs by 0.99 % (1.5 ms: 0.47 %), so 1.5 ms stays
 jac_every: 50        # accepted steps between finite-difference Jacobian refreshes [-]
 jac_stale: 1000      # Jacobian age from which a rejected step refreshes it (younger: halve the step) [-]
 atol_q: 2.5e-6       # absolute tolerance on positions [m, rad]
