@@ -103,6 +103,15 @@ def main(argv=None) -> int:
         out["qf1_ref"][key] = ref.qf["QF1"]
         out["qf1_rel_err"][key] = err
         rows.append((key, med, res.qf["QF1"], ref.qf["QF1"], err, res.status))
+    # (b') the same error for the kinked 3rd-degree parabola (its slope jumps make it the hardest case;
+    # informative, not one of the issue's keys): routes 1, 3, 5
+    from tcsim.curves import Parabola3
+    out["qf1_rel_err_parabola"] = {}
+    for num in (1, 3, 5):
+        route, v = paper_route(num, shape=Parabola3())
+        res = simulate(route, veh, tr, tab, sol, v=v, outputs="qf")
+        ref = simulate(route, veh, tr, tab, ref_sol, v=v, outputs="qf")
+        out["qf1_rel_err_parabola"][f"route{num}"] = abs(res.qf["QF1"] - ref.qf["QF1"]) / abs(ref.qf["QF1"])
     # (c) scipy LSODA on the first part of route 1, same RHS; ROS2 on the same stretch
     route, v = paper_route(1)
     s_to = route.tc_start + args.scipy_length
@@ -133,6 +142,8 @@ def main(argv=None) -> int:
     print(f"{'route':8s} {'median [s]':>11s} {'QF1':>10s} {'QF1 ref':>10s} {'rel err':>9s}  status")
     for key, med, q, qr, e, st in rows:
         print(f"{key:8s} {med:11.3f} {q:10.6f} {qr:10.6f} {e:9.2e}  {st}")
+    print("QF1 error of the kinked 3rd-degree parabola (same reference): "
+          + ", ".join(f"{k} {e:.2e}" for k, e in out["qf1_rel_err_parabola"].items()))
     print(f"scipy LSODA (route 1, s = 0..{s_to:.0f} m): {wall_sp:.2f} s ({n_sp} points, status {st_sp}); "
           f"ROS2 same stretch {wall_own:.3f} s; ratio {out['scipy_ratio']:.1f}x "
           f"(QF1 over TC start..{s_to:.0f} m: LSODA {q_sp:.6f}, ROS2 {r_own.qf['QF1']:.6f})")
