@@ -180,7 +180,8 @@ def figure(df: pd.DataFrame, path: Path) -> None:
 
 SWAP_MIN = 0.01   # relative QF1 difference below which a change of order is not counted [-]
                   # (QF1 of one curve moves by ~0.1-0.2 % with the Jacobian refresh schedule: 1 % is well above)
-KINK_TOL = 1e-4   # slope jump, relative to the parabola's H / l0, from which a curve counts as kinked [-]
+KINK_TOL = 1e-3   # slope jump, relative to the parabola's H / l0, from which a curve counts as kinked [-]
+                  # (below: residuals of the moving-penalty constraints, ~1e-4 of H / l0)
 
 
 def _swaps(df: pd.DataFrame) -> list[tuple]:
