@@ -28,7 +28,11 @@ import tcsim
 from .config import CONF_DIR
 from .schema import VEHICLE_GROUPS, JobConfig, validate
 
-__all__ = ["Job", "job_from_config", "experiment_jobs", "config_hash", "results_root"]
+__all__ = ["Job", "job_from_config", "experiment_jobs", "config_hash", "results_root", "variant", "variant_tag",
+           "job_variant", "batch_root"]
+
+#: top-level keys that are not results' content (where and how to run, which batch)
+_NOT_CONTENT = ("runtime", "hydra", "experiment", "quick")
 
 #: overrides that the experiment sets per job; a batch refuses them from the user
 _JOB_KEYS = ("route", "demand", "job.task", "job.curve", "initial")
@@ -86,12 +90,85 @@ def job_from_config(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Jo
     return Job(jid, jc.job.task, keys, cfg, config_hash(cfg), tuple(overrides))
 
 
-def results_root(cfg: dict | DictConfig) -> Path:
-    """results/<experiment name> (results/quick when quick=true)."""
+def _flat(d: dict, pre: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(_flat(v, f"{pre}{k}."))
+        else:
+            out[f"{pre}{k}"] = v
+    return out
+
+
+def variant(cfg: dict, reference: dict) -> dict:
+    """What `cfg` changes against `reference` in anything a result depends on:
+    {dotted key: value of cfg} (runtime, hydra, experiment and quick left out;
+    a key cfg lacks is given as None)."""
+    def content(c):
+        return {k: v for k, v in _flat(c).items() if k.split(".")[0] not in _NOT_CONTENT}
+    a, b = content(cfg), content(reference)
+    return {k: a.get(k) for k in sorted(set(a) | set(b)) if a.get(k, _MISSING) != b.get(k, _MISSING)}
+
+
+_MISSING = object()
+
+
+def variant_tag(diff: dict) -> str:
+    """'' for no difference, else 8 hex characters of sha256 over the difference."""
+    if not diff:
+        return ""
+    return hashlib.sha256(json.dumps(diff, sort_keys=True, default=str).encode()).hexdigest()[:8]
+
+
+def results_root(cfg: dict | DictConfig, diff: dict | None = None) -> Path:
+    """results/<experiment name> (results/quick when quick=true), with
+    -<variant_tag(diff)> appended when the run changes anything a result
+    depends on against the experiment's own configuration (`diff`, from
+    `variant`): a variant never writes into the experiment's folder."""
     if isinstance(cfg, DictConfig):
         cfg = OmegaConf.to_container(cfg, resolve=True)
     name = "quick" if cfg.get("quick") else cfg["experiment"]["name"]
-    return Path(cfg["runtime"]["results_dir"]) / name
+    tag = variant_tag(diff or {})
+    return Path(cfg["runtime"]["results_dir"]) / (f"{name}-{tag}" if tag else name)
+
+
+def _reference_overrides(overrides: Sequence[str], keep_job_keys: bool) -> list[str]:
+    """The overrides that do not change a result's content: runtime, hydra,
+    experiment, quick (and, for one job, the keys that select the job)."""
+    out = []
+    for o in overrides:
+        k = _key(o)
+        if k.split(".")[0].split("/")[0] in _NOT_CONTENT or (keep_job_keys and k in _JOB_KEYS):
+            out.append(o)
+    return out
+
+
+def _compose_dicts(override_lists):
+    """_compose_many, also from inside a running Hydra app (python -m pipeline.run)."""
+    from hydra.core.global_hydra import GlobalHydra
+    if not GlobalHydra.instance().is_initialized():
+        return _compose_many(override_lists)
+    out = []
+    for ov in override_lists:
+        d = OmegaConf.to_container(_hydra_compose(config_name="config", overrides=list(ov)), resolve=True)
+        d.pop("hydra", None)
+        out.append(d)
+    return out
+
+
+def job_variant(job: Job) -> dict:
+    """`variant` of a single job (python -m pipeline.run) against the same job
+    selected with no other overrides (route=, demand=, initial=, job.*)."""
+    (ref,) = _compose_dicts([_reference_overrides(job.overrides, keep_job_keys=True)])
+    return variant(job.cfg, ref)
+
+
+def batch_root(overrides: Sequence[str] = ()) -> tuple[Path, dict]:
+    """(results folder, variant) of the batch `python -m pipeline.all overrides`."""
+    (base,) = _compose_dicts([list(overrides)])
+    (ref,) = _compose_dicts([_reference_overrides(overrides, keep_job_keys=False)])
+    diff = variant(base, ref)
+    return results_root(base, diff), diff
 
 
 def _compose_many(override_lists: Sequence[Sequence[str]]) -> list[dict]:

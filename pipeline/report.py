@@ -400,6 +400,9 @@ def make_report(root: str | Path) -> Path:
     md = _table_md(t, qf) if not t.empty else "No optimisation finished yet."
     notes_md = [f"Experiment `{man.get('experiment')}`{' (quick: small evaluation limit)' if man.get('quick') else ''}; "
                 f"objective {qf} from model {', '.join(kinds)}."]
+    if man.get("variant"):
+        notes_md.append(f"A variant of experiment `{man.get('experiment')}`, changing: "
+                        + "; ".join(f"{k} = {v!r}" for k, v in man["variant"].items()) + ".")
     if "surrogate" in kinds:
         notes_md.append("WARNING: model=surrogate - a fast stand-in for pipeline tests, NOT the vehicle simulation: "
                         "these numbers are not results.")

@@ -30,7 +30,7 @@ import pandas as pd
 
 import tcsim
 
-from .jobs import Job, job_from_config, results_root
+from .jobs import Job, job_from_config, job_variant, results_root
 from .model import Model, warm_caches
 from .store import Store
 
@@ -253,9 +253,11 @@ def _hydra_main():
             if HydraConfig.get().mode == RunMode.RUN:
                 raise SystemExit(2) from None
             return {"id": None, "status": "invalid", "error": str(e)}  # a sweep goes on with its other jobs
-        root = results_root(job.cfg)
+        diff = job_variant(job)
+        root = results_root(job.cfg, diff)
         rec = run_job(job, root)
-        print(f"{job.id}: {rec['status']} ({rec.get('wall_s', 0.0):.1f} s) -> {root}")
+        note = f" (a variant: {', '.join(f'{k}={v!r}' for k, v in list(diff.items())[:6])})" if diff else ""
+        print(f"{job.id}: {rec['status']} ({rec.get('wall_s', 0.0):.1f} s) -> {root}{note}")
         if rec["status"] == "failed":
             print(rec["traceback"], file=sys.stderr)
             if HydraConfig.get().mode == RunMode.RUN:

@@ -386,6 +386,16 @@ class RouteSpec:
     def __post_init__(self):
         if not self.v > 0:
             raise ValueError(f"route {self.name}: speed v must be > 0 m/s; got {self.v}")
+        if not (isinstance(self.degree, int) and self.degree >= 3):
+            raise ValueError(f"route {self.name}: degree must be an integer >= 3; got {self.degree!r}")
+        bad = [i for i in self.idz_runs if i not in (1, 2, 3)]
+        if bad:
+            raise ValueError(f"route {self.name}: idz_runs must hold demands 1, 2, 3 (PAPER-NOTES §2); got {bad}")
+        from .curves import Parabola3
+        try:                                   # the geometry checks of Route (l0, R, H, hand, ...)
+            self.route(Parabola3())
+        except ValueError as e:
+            raise ValueError(f"route {self.name}: {e}") from None
 
     def route(self, shape: Shape) -> Route:
         """The Route of this spec with the given transition shape."""

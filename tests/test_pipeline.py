@@ -21,7 +21,7 @@ import pytest
 
 from pipeline.all import run_batch
 from pipeline.config import compose
-from pipeline.jobs import config_hash, experiment_jobs, job_from_config
+from pipeline.jobs import batch_root, config_hash, experiment_jobs, job_from_config, job_variant, results_root
 from pipeline.schema import validate
 from pipeline.store import read_metadata
 
@@ -156,7 +156,9 @@ def _tables(root: Path) -> dict:
 def test_surrogate_batch_store_and_report(tmp_path):
     ov = SURR + [f"runtime.results_dir={tmp_path}", "optimiser.i_lim=20", "optimiser.max_restarts=0"]
     assert run_batch(ov) == 0
-    root = tmp_path / "paper"
+    root, diff = batch_root(ov)
+    assert root.parent == tmp_path and root.name.startswith("paper-") and diff["model.kind"] == "surrogate"
+    assert json.loads((root / "experiment.json").read_text())["variant"]["optimiser.i_lim"] == 20
     opt = pd.read_parquet(root / "optimum")
     assert len(opt) == 16
     # hive partitions: filters work on the folder keys
@@ -209,7 +211,7 @@ def test_failing_job_does_not_stop_the_others(tmp_path, capsys):
     ov = SURR + [f"runtime.results_dir={tmp_path}", "experiment.routes=[route1]", "optimiser.i_lim=10",
                  "experiment.job_overrides={simulate-route1-parabola3: ['model.fail=raise']}"]
     assert run_batch(ov) == 1
-    root = tmp_path / "paper"
+    root = batch_root(ov)[0]
     recs = {p.stem: json.loads(p.read_text()) for p in (root / "jobs").glob("*.json")}
     assert recs["simulate-route1-parabola3"]["status"] == "failed"
     assert "model.fail=raise" in recs["simulate-route1-parabola3"]["traceback"]
@@ -228,12 +230,13 @@ def test_dead_worker_is_recorded_and_the_batch_goes_on(tmp_path):
           "experiment.routes=[route3]", "optimiser.i_lim=10",
           "experiment.job_overrides={simulate-route3-parabola3: ['model.fail=crash']}"]
     assert run_batch(ov, report=False) == 1
-    recs = {p.stem: json.loads(p.read_text()) for p in (tmp_path / "paper" / "jobs").glob("*.json")}
+    jobs_dir = batch_root(ov)[0] / "jobs"
+    recs = {p.stem: json.loads(p.read_text()) for p in jobs_dir.glob("*.json")}
     assert recs["simulate-route3-parabola3"]["status"] == "failed"
     assert "worker process died" in recs["simulate-route3-parabola3"]["error"]
     # every other job ends done (one running beside the crash may be failed with it; a re-run redoes it)
     assert run_batch([o for o in ov if not o.startswith("experiment.job_overrides")], report=False) == 0
-    assert sum(json.loads(p.read_text())["status"] == "done" for p in (tmp_path / "paper" / "jobs").glob("*.json")) == 5
+    assert sum(json.loads(p.read_text())["status"] == "done" for p in jobs_dir.glob("*.json")) == 5
 
 
 def test_resume_after_kill_gives_identical_results(tmp_path):
@@ -242,7 +245,7 @@ def test_resume_after_kill_gives_identical_results(tmp_path):
     assert run_batch(ov + [f"runtime.results_dir={clean}"], report=False) == 0
     p = subprocess.Popen([sys.executable, "-m", "pipeline.all", *ov, f"runtime.results_dir={killed}"], cwd=REPO,
                          env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    jobs = killed / "paper" / "jobs"
+    jobs = batch_root(ov + [f"runtime.results_dir={killed}"])[0] / "jobs"
     t0 = time.time()
     while time.time() - t0 < 120 and p.poll() is None and len(list(jobs.glob("*.json"))) < 3:
         time.sleep(0.02)
@@ -251,7 +254,7 @@ def test_resume_after_kill_gives_identical_results(tmp_path):
     n_before = len(list(jobs.glob("*.json")))
     assert 0 < n_before < 14, "the run should have been killed part-way"
     assert run_batch(ov + [f"runtime.results_dir={killed}"], report=False) == 0
-    a, b = _tables(clean / "paper"), _tables(killed / "paper")
+    a, b = _tables(batch_root(ov + [f"runtime.results_dir={clean}"])[0]), _tables(jobs.parent)
     for t in a:
         pd.testing.assert_frame_equal(a[t], b[t], check_categorical=False)
 
@@ -292,10 +295,15 @@ def test_hydra_multirun_joblib_sweep(tmp_path):
             "optimiser.i_lim=5", f"runtime.results_dir={tmp_path}")
     assert r.returncode == 0, r.stderr
     assert "Joblib" in r.stdout + r.stderr
-    ids = sorted(p.stem for p in (tmp_path / "paper" / "jobs").glob("*.json"))
+    # every job of the sweep changes the same values against its paper job: one variant folder
+    ov = ["model=surrogate", "route=route3", "demand=idz1", "optimiser.i_lim=5", f"runtime.results_dir={tmp_path}"]
+    job = job_from_config(compose(ov), ov)
+    root = results_root(job.cfg, job_variant(job))
+    assert root.name.startswith("paper-") and [p.name for p in tmp_path.iterdir() if p.name != ".hydra"] == [root.name]
+    ids = sorted(p.stem for p in (root / "jobs").glob("*.json"))
     assert ids == ["optimise-route3-idz1-y1", "optimise-route3-idz2-y1", "optimise-route4-idz1-y2",
                    "optimise-route4-idz2-y2"]
-    assert len(pd.read_parquet(tmp_path / "paper" / "optimum")) == 4
+    assert len(pd.read_parquet(root / "optimum")) == 4
 
 
 def test_submitit_local_executor(tmp_path):
@@ -303,7 +311,7 @@ def test_submitit_local_executor(tmp_path):
     ov = ["model=surrogate", "runtime.progress=false", "runtime.executor=submitit_local",
           "experiment.routes=[route3]", "experiment.optimise=false", f"runtime.results_dir={tmp_path}"]
     assert run_batch(ov, report=False) == 0
-    sims = pd.read_parquet(tmp_path / "paper" / "simulations")
+    sims = pd.read_parquet(batch_root(ov)[0] / "simulations")
     assert sorted(sims["curve"].astype(str)) == ["initial", "parabola3"]
 
 
@@ -311,10 +319,12 @@ def test_submitit_local_executor(tmp_path):
 def test_quick_vehicle_end_to_end(tmp_path):
     """`python -m pipeline.all quick=true` with the real vehicle model on Route 1,
     a tiny evaluation limit: readable Parquet and the report."""
-    r = _py("-m", "pipeline.all", "quick=true", "experiment.routes=[route1]", "optimiser.i_lim=3",
-            "runtime.progress=false", f"runtime.results_dir={tmp_path}", timeout=600)
+    ov = ["quick=true", "experiment.routes=[route1]", "optimiser.i_lim=3", "runtime.progress=false",
+          f"runtime.results_dir={tmp_path}"]
+    r = _py("-m", "pipeline.all", *ov, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
-    root = tmp_path / "quick"
+    root = batch_root(ov)[0]
+    assert root.name.startswith("quick-") and f"-> {root}" in r.stdout
     opt = pd.read_parquet(root / "optimum")
     assert len(opt) == 2 and (opt["n_evaluations"] <= 3).all()
     sims = pd.read_parquet(root / "simulations")
@@ -391,3 +401,26 @@ def test_kink_summary_counts_only_clear_swaps_and_reports_failures():
     assert "1 curve(s) failed" in text and "route 2 initial: impulse: diverged" in text
     assert "on 1 of 2 routes" in text and "opt1 ahead of initial" in text
     assert "agree within 0.4 %" in text and "pitch-rate" not in text
+
+
+def test_variants_never_write_into_the_experiment_folder(tmp_path):
+    """Output folders follow the config's content: the paper's own jobs go to
+    results/paper, anything that changes a result (a route, vehicle or solver
+    value) to results/paper-<tag>, the same tag for the same change; where and
+    how to run (runtime, experiment selection) changes nothing."""
+    rd = f"runtime.results_dir={tmp_path}"
+    assert batch_root([rd]) == (tmp_path / "paper", {})
+    assert batch_root([rd, "runtime.n_jobs=1", "experiment.routes=[route3]"])[0] == tmp_path / "paper"
+    assert batch_root([rd, "quick=true"])[0] == tmp_path / "quick"
+    root, diff = batch_root([rd, "solver.kinks=impulse"])
+    assert diff == {"solver.kinks": "impulse"} and root.name == "paper-" + root.name.split("-")[1]
+    assert batch_root([rd, "solver.kinks=impulse"])[0] == root != batch_root([rd, "solver.kinks=pointwise"])[0]
+
+    def job_root(*ov):
+        job = job_from_config(compose(list(ov) + [rd]), list(ov) + [rd])
+        return results_root(job.cfg, job_variant(job)), job_variant(job)
+    assert job_root("route=route3", "demand=idz2") == (tmp_path / "paper", {})
+    r3, d3 = job_root("route=route3", "vehicle.body.mass=16000.0")
+    r4, d4 = job_root("route=route4", "vehicle.body.mass=16000.0")
+    assert d3 == d4 == {"vehicle.body.mass": 16000.0} and r3 == r4 != tmp_path / "paper"
+    assert job_root("route=route3", "route.R=400.0")[1] == {"route.R": 400.0}
