@@ -65,9 +65,10 @@ Fields per grid point i, wheel w, slot c (arrays (N, 2, 2)):
 Per grid point (N,): roll [rad] about +x, dz [m] wheelset centre height
 change (+ up).
 
-Hot path: `table.packed()` -> one float64 array, `lookup(packed, y, out)`
-(numba) fills `out` (length NOUT) with the fields linearly interpolated at y;
-layout in the OUT_* constants below.
+Hot path (the one packed layout, used by tcsim.vehicle): `pack_contact(table,
+smooth, tread)` (or `table.packed()`) -> one float64 array, `contact_lookup(
+packed, y, out)` (numba) fills `out` (length NCF) with the fields linearly
+interpolated at y; `out_index(field, w, c)` names the columns.
 
 References
 ----------
@@ -98,13 +99,15 @@ import numpy as np
 from numba import njit
 
 from . import profiles as _prof
+from .track import grid_cell
 
 __all__ = [
     "ContactParams",
     "ContactTable",
     "contact_table",
     "build_table",
-    "lookup",
+    "pack_contact",
+    "contact_lookup",
     "bench_lookup",
     "rolling_radius_difference",
     "equivalent_conicity",
@@ -112,9 +115,7 @@ __all__ = [
     "default_params",
     "params_from_mapping",
     "placed_profiles",
-    "HEADER", "NOUT",
-    "OUT_ROLL", "OUT_DZ", "OUT_GAP", "OUT_R", "OUT_DELTA", "OUT_YW",
-    "OUT_YR", "OUT_ZR", "OUT_A", "OUT_B", "out_index", "NSLOT",
+    "NS", "NCF", "OUT_ROLL", "OUT_DZ", "out_index", "NSLOT",
     "SLOT_TREAD", "SLOT_FLANGE", "SLOT_TREAD2", "SLOT_ROOT",
     "CODE_VERSION",
 ]
@@ -123,10 +124,6 @@ __all__ = [
 CODE_VERSION = "contact-2026-12-13.5"
 
 # ---------------------------------------------------------------------------
-# Packed layout.  packed = [y0, dy, N, NOUT, row_0 (NOUT), row_1, ...];
-# row layout (also the layout of `out` in lookup):
-#   OUT_ROLL, OUT_DZ                          scalars
-#   OUT_<FIELD> + NSLOT*w + c                 field of wheel w, slot c
 # Slots (NSLOT = 4 per wheel), by region of the wheel-profile co-ordinate p:
 #   0 SLOT_TREAD    tread, field side       p >  tread_split_outer
 #   1 SLOT_FLANGE   flange                  p <= flange_split
@@ -139,31 +136,28 @@ NSLOT = 4
 #: approach, ~0.1 mm; numerics, not physics)
 GHOST_GAP_MAX = 5.0e-4
 SLOT_TREAD, SLOT_FLANGE, SLOT_TREAD2, SLOT_ROOT = 0, 1, 2, 3
-HEADER = 4
-OUT_ROLL = 0
-OUT_DZ = 1
-OUT_GAP = 2
-OUT_R = OUT_GAP + 2 * NSLOT
-OUT_DELTA = OUT_R + 2 * NSLOT
-OUT_YW = OUT_DELTA + 2 * NSLOT
-OUT_YR = OUT_YW + 2 * NSLOT
-OUT_ZR = OUT_YR + 2 * NSLOT
-OUT_A = OUT_ZR + 2 * NSLOT
-OUT_B = OUT_A + 2 * NSLOT
-NOUT = OUT_B + 2 * NSLOT
 _FIELDS = ("gap", "r", "delta", "yw", "yr", "zr", "A", "B")
-_FIELD_BASE = dict(zip(_FIELDS, (OUT_GAP, OUT_R, OUT_DELTA, OUT_YW, OUT_YR, OUT_ZR, OUT_A, OUT_B)))
+# packed layout (own, built from the documented ContactTable fields):
+# header [N, y0, dy], then N rows of NCF columns:
+#   0 roll, 1 dz, then for slot k = NS w + c (w wheel 0 left / 1 right,
+#   c 0..NS-1 the table's candidate slots, tcsim.contact NSLOT; a table with
+#   fewer slots is padded with empty ones, gap = +inf):
+#   2 + 8 k + (0 gap, 1 r, 2 delta, 3 yw, 4 yr, 5 zr, 6 A, 7 B)
+NS = NSLOT
+NCF = 2 + 8 * 2 * NS
+OUT_ROLL = 0   # out[OUT_ROLL]: wheelset roll [rad]
+OUT_DZ = 1     # out[OUT_DZ]: wheelset centre height change [m]
 
 
 def out_index(field: str, w: int, c: int) -> int:
-    """Index in a packed row / `out` of `field` (one of gap, r, delta, yw, yr,
-    zr, A, B) for wheel w (0 left, 1 right) and slot c (0 tread field side,
-    1 flange, 2 tread flange side, 3 flange root; see NSLOT)."""
-    if field not in _FIELD_BASE:
+    """Index in a packed row / `out` of `contact_lookup` of `field` (one of gap,
+    r, delta, yw, yr, zr, A, B) for wheel w (0 left, 1 right) and slot c (0
+    tread field side, 1 flange, 2 tread flange side, 3 flange root; see NSLOT)."""
+    if field not in _FIELDS:
         raise ValueError(f"unknown field {field!r}; allowed: {list(_FIELDS)}")
-    if w not in (0, 1) or c not in range(NSLOT):
-        raise ValueError(f"wheel and slot must be 0/1 and 0..{NSLOT - 1}; got w={w}, c={c}")
-    return _FIELD_BASE[field] + NSLOT * w + c
+    if w not in (0, 1) or c not in range(NS):
+        raise ValueError(f"wheel and slot must be 0/1 and 0..{NS - 1}; got w={w}, c={c}")
+    return 2 + 8 * (NS * w + c) + _FIELDS.index(field)
 
 
 # ---------------------------------------------------------------------------
@@ -354,15 +348,9 @@ class ContactTable:
         a = getattr(self, field)
         return np.take_along_axis(a, self.touching()[:, :, None], axis=2)[:, :, 0]
 
-    def packed(self) -> np.ndarray:
-        """One C-contiguous float64 array for `lookup` (layout: OUT_* constants)."""
-        rows = np.empty((self.n, NOUT))
-        rows[:, OUT_ROLL] = self.roll
-        rows[:, OUT_DZ] = self.dz
-        for f in _FIELDS:
-            rows[:, _FIELD_BASE[f]:_FIELD_BASE[f] + 2 * NSLOT] = getattr(self, f).reshape(self.n, 2 * NSLOT)
-        head = np.array([self.y0, self.dy, float(self.n), float(NOUT)])
-        return np.ascontiguousarray(np.concatenate([head, rows.ravel()]))
+    def packed(self, smooth: float = 0.0, tread: str = "multi") -> np.ndarray:
+        """`pack_contact(self, smooth, tread)`: the array for `contact_lookup`."""
+        return pack_contact(self, smooth, tread)
 
     def arrays(self) -> dict:
         return {"y0": np.float64(self.y0), "dy": np.float64(self.dy), "roll": self.roll,
@@ -682,67 +670,129 @@ def contact_table(p: ContactParams | Mapping | None = None, cache_dir: str | Pat
 # ---------------------------------------------------------------------------
 # Hot path
 # ---------------------------------------------------------------------------
+def _moving_average(a, w):
+    """Centred moving average over w (odd) points, edge values repeated."""
+    k = np.ones(w) / w
+    return np.convolve(np.pad(a, (w // 2, w // 2), mode="edge"), k, mode="valid")
+
+
+def _single_tread(table):
+    """Arrays of `table` with its tread slots (tcsim.contact SLOT_TREAD,
+    SLOT_TREAD2, SLOT_ROOT) merged into slot 0 (the one with the smallest gap
+    at each grid point: the rigid table's touching tread point, the former
+    single tread candidate) and slot 1 the flange; (N, 2, 2) arrays."""
+    g = np.asarray(table.gap, dtype=float)
+    tread = np.array([0, 2, 3])
+    pick = tread[np.argmin(g[:, :, tread], axis=2)]              # (N, 2)
+    out = {}
+    for nm in _FIELDS:
+        a = np.asarray(getattr(table, nm), dtype=float)
+        m = np.empty(a.shape[:2] + (2,))
+        m[:, :, 0] = np.take_along_axis(a, pick[:, :, None], axis=2)[:, :, 0]
+        m[:, :, 1] = a[:, :, 1]
+        out[nm] = m
+    return out
+
+
+def pack_contact(table, smooth: float = 0.0, tread: str = "single") -> np.ndarray:
+    """Pack a contact table (any object with the docs/INTERFACES.md fields
+    `roll`, `dz` (N,), `gap`, `r`, `delta`, `yw`, `yr`, `zr`, `A`, `B`
+    (N, 2, S), S <= NS candidate slots per wheel, and either `y0`, `dy` or `y` (uniform grid)) into one float64
+    array for `contact_lookup`.
+
+    smooth [m]: width of a centred moving average applied to every field but
+    the gaps (0: the table as it is). It spreads the contact-point jumps of
+    the table (one tread candidate per wheel: at +-0.2 mm the S1002/UIC60
+    tread contact jumps ~14 mm across the tread) over `smooth`, standing in
+    for the load sharing of the two nearly touching tread points that the
+    elastic approach would give (see docs/dynamics.md, Known limits).
+
+    tread: "multi" - every candidate slot of the table (tcsim.contact: three
+    tread candidates and the flange per wheel; the elastic approach shares
+    the load between nearly touching tread points); "single" - the table's
+    tread slots merged into one (the touching tread point of the rigid
+    table, which jumps at the contact-point jumps) plus the flange (a table
+    with fewer than 4 slots is used as it is)."""
+    if tread not in ("multi", "single"):
+        raise ValueError(f"tread contact must be 'multi' or 'single'; got {tread!r}")
+    roll = np.asarray(table.roll, dtype=float)
+    n = roll.shape[0]
+    if hasattr(table, "y0") and hasattr(table, "dy"):
+        y0, dy = float(table.y0), float(table.dy)
+    else:
+        y = np.asarray(table.y, dtype=float)
+        y0, dy = float(y[0]), float(y[1] - y[0])
+    if n < 2 or not dy > 0:
+        raise ValueError(f"contact table needs >= 2 grid points and dy > 0; got N={n}, dy={dy}")
+    if smooth < 0:
+        raise ValueError(f"contact smoothing width must be >= 0 m; got {smooth!r}")
+    w = 2 * int(round(0.5 * smooth / dy)) + 1
+    sm = (lambda a: _moving_average(a, w)) if w > 1 else (lambda a: a)
+    rows = np.zeros((n, NCF))
+    rows[:, 0] = sm(roll)
+    rows[:, 1] = sm(np.asarray(table.dz, dtype=float))
+    ns = np.shape(table.gap)[2] if np.ndim(table.gap) == 3 else 0
+    if not 1 <= ns <= NS:
+        raise ValueError(f"contact table gap must have shape (N, 2, S) with 1 <= S <= {NS}; got {np.shape(table.gap)}")
+    fields = {nm: getattr(table, nm) for nm in _FIELDS}
+    if tread == "single" and ns == NS:
+        fields = _single_tread(table)
+        ns = 2
+    for wi in range(2):
+        for c in range(NS):
+            k = NS * wi + c
+            if c >= ns:
+                rows[:, 2 + 8 * k] = np.inf      # empty slot
+                rows[:, 2 + 8 * k + 1] = 0.46    # finite placeholders (never used)
+                continue
+            for f, nm in enumerate(_FIELDS):
+                arr = np.asarray(fields[nm], dtype=float)
+                if arr.shape != (n, 2, ns):
+                    raise ValueError(f"contact table field {nm!r} must have shape ({n}, 2, {ns}); got {arr.shape}")
+                col = arr[:, wi, c]
+                rows[:, 2 + 8 * k + f] = col if (nm == "gap" or not np.all(np.isfinite(col))) else sm(col)
+    return np.concatenate([[float(n), y0, dy], rows.ravel()])
+
+
 @njit(cache=True)
-def lookup(packed, y, out):
-    """Fill `out[:NOUT]` with the table fields linearly interpolated at y [m].
-
-    `packed` from `ContactTable.packed()`; `out` a float64 array of length
-    >= NOUT (not checked: numba does not bound-check).
-
-    O(1) uniform-grid indexing. Gap columns: +inf if either neighbour is
-    +inf. Beyond the table the end row is used and 1 is returned (0 inside;
-    2 and NaNs for a NaN y).
-    """
-    y0 = packed[0]
-    dy = packed[1]
-    n = int(packed[2])
-    nc = int(packed[3])
-    t = (y - y0) / dy
-    if not (t == t):
-        for k in range(nc):
-            out[k] = np.nan
-        return 2
-    status = 0
-    if t < 0.0:
-        t = 0.0
-        status = 1
-    elif t > n - 1:
-        t = n - 1.0
-        status = 1
-    i = int(t)
-    if i > n - 2:
-        i = n - 2
-    f = t - i
-    a0 = HEADER + i * nc
-    a1 = a0 + nc
-    for k in range(nc):
-        a = packed[a0 + k]
-        b = packed[a1 + k]
-        if k >= OUT_GAP and k < OUT_GAP + 2 * NSLOT and (a == np.inf or b == np.inf):
-            out[k] = np.inf
+def contact_lookup(packed, y, out):
+    """Linear interpolation of every contact-table field at lateral
+    displacement y [m] (clamped to the table) into out (NCF,). A slot whose
+    gap is +inf at either neighbour is reported with gap = +inf (no candidate)."""
+    if not (y == y):             # NaN: no cell (int(nan) would index anywhere)
+        for c in range(NCF):
+            out[c] = math.nan
+        return
+    j, w = grid_cell(y, packed[1], packed[2], int(packed[0]))
+    b0 = 3 + j * NCF
+    b1 = b0 + NCF
+    for c in range(NCF):
+        x0 = packed[b0 + c]
+        x1 = packed[b1 + c]
+        if math.isinf(x0) or math.isinf(x1):
+            out[c] = math.inf
         else:
-            out[k] = a + f * (b - a)
-    return status
+            out[c] = (1.0 - w) * x0 + w * x1
 
 
 @njit(cache=True)
 def _bench_loop(packed, ys, out):
     acc = 0.0
     for j in range(ys.size):
-        lookup(packed, ys[j], out)
-        acc += out[OUT_R]
+        contact_lookup(packed, ys[j], out)
+        acc += out[3]
     return acc
 
 
 def bench_lookup(n: int = 100000, repeats: int = 7, table: ContactTable | None = None) -> float:
-    """Median wall time [s] of one `lookup` call (numba loop of n calls)."""
+    """Median wall time [s] of one `contact_lookup` call (numba loop of n calls)."""
     if n < 1:
         raise ValueError(f"n must be >= 1; got {n}")
     t = contact_table() if table is None else table
     packed = t.packed()
     rng = np.random.default_rng(0)
     ys = rng.uniform(-t.params.y_max, t.params.y_max, n)
-    out = np.empty(NOUT)
+    out = np.empty(NCF)
     _bench_loop(packed, ys[:10], out)  # compile / load
     times = []
     for _ in range(repeats):

@@ -63,11 +63,11 @@ class SolverParams:
     "impulse" (MODEL.md §2); qf_acc "relative" (QF1 of the paper, y_b''
     relative to the frame) | "felt" (passenger-felt, track plane) - which
     acceleration `qf["QF"]` uses; contact_smoothing [m] width over which
-    the contact table's fields are averaged (vehicle.pack_contact; 0 = the
+    the contact table's fields are averaged (tcsim.contact.pack_contact; 0 = the
     table as it is); tread_contact "single" | "multi": one tread
     candidate per wheel (the rigid table's touching point) or all the
     table's tread candidates, sharing the load elastically
-    (vehicle.pack_contact); fastsim_nx, fastsim_ny FASTSIM grid;
+    (tcsim.contact.pack_contact); fastsim_nx, fastsim_ny FASTSIM grid;
     nadal_limit [-] Y/Q beyond which a wheel counts as climbing;
     derail_time [s] how long it may last; y_derail [m] largest wheelset
     displacement relative to the rail (flange beyond); y_diverge [m] body or
@@ -447,7 +447,7 @@ _PACKED: dict[int, tuple[Any, np.ndarray, float]] = {}
 
 def _packed_contact(contact, smooth=0.0, tread="single"):
     """(packed array, centred rolling radius r0) of a contact table, cached per
-    object, smoothing width [m] and tread model (vehicle.pack_contact)."""
+    object, smoothing width [m] and tread model (tcsim.contact.pack_contact)."""
     key = (id(contact), float(smooth), tread)
     hit = _PACKED.get(key)
     if hit is not None and hit[0] is contact:

@@ -48,6 +48,7 @@ from numba import njit
 
 from .constants import GRAVITY
 
+from .contact import NCF, NS, contact_lookup, pack_contact
 from .creep import DEFAULT_NX, DEFAULT_NY, fastsim, kalker_coefficients_nb
 from .hertz import contact_modulus, hertz_contact_nb
 from .track import grid_cell, interp_row
@@ -195,121 +196,13 @@ def pack_params(vehicle: VehicleParams, track: TrackParams, *, v: float, r0: flo
 
 
 # ------------------------------------------------------------ contact table
-# packed layout (own, built from the documented ContactTable fields):
-# header [N, y0, dy], then N rows of NCF columns:
-#   0 roll, 1 dz, then for slot k = NS w + c (w wheel 0 left / 1 right,
-#   c 0..NS-1 the table's candidate slots, tcsim.contact NSLOT; a table with
-#   fewer slots is padded with empty ones, gap = +inf):
-#   2 + 8 k + (0 gap, 1 r, 2 delta, 3 yw, 4 yr, 5 zr, 6 A, 7 B)
-NS = 4
-NCF = 2 + 8 * 2 * NS
+# The packed layout of the contact table (NS, NCF, pack_contact, contact_lookup) is
+# tcsim.contact's; the work-array layout of `accelerations` is this module's.
 CSW = 23       # scratch values per active contact in `accelerations`
 WK_CS = 190    # their offset in the work array
 WK_CC = WK_CS + 2 * NS * CSW  # contact contributions to the accumulators 6..25 of the last full evaluation
 WK_FLAG = WK_CC + 20           # 1: reuse them (state change that leaves the contacts alone, e.g. body DOFs)
 WK_SIZE = WK_FLAG + 1          # length of the work array of `accelerations`
-_FIELDS = ("gap", "r", "delta", "yw", "yr", "zr", "A", "B")
-
-
-def _moving_average(a, w):
-    """Centred moving average over w (odd) points, edge values repeated."""
-    k = np.ones(w) / w
-    return np.convolve(np.pad(a, (w // 2, w // 2), mode="edge"), k, mode="valid")
-
-
-def _single_tread(table):
-    """Arrays of `table` with its tread slots (tcsim.contact SLOT_TREAD,
-    SLOT_TREAD2, SLOT_ROOT) merged into slot 0 (the one with the smallest gap
-    at each grid point: the rigid table's touching tread point, the former
-    single tread candidate) and slot 1 the flange; (N, 2, 2) arrays."""
-    g = np.asarray(table.gap, dtype=float)
-    tread = np.array([0, 2, 3])
-    pick = tread[np.argmin(g[:, :, tread], axis=2)]              # (N, 2)
-    out = {}
-    for nm in _FIELDS:
-        a = np.asarray(getattr(table, nm), dtype=float)
-        m = np.empty(a.shape[:2] + (2,))
-        m[:, :, 0] = np.take_along_axis(a, pick[:, :, None], axis=2)[:, :, 0]
-        m[:, :, 1] = a[:, :, 1]
-        out[nm] = m
-    return out
-
-
-def pack_contact(table, smooth: float = 0.0, tread: str = "single") -> np.ndarray:
-    """Pack a contact table (any object with the docs/INTERFACES.md fields
-    `roll`, `dz` (N,), `gap`, `r`, `delta`, `yw`, `yr`, `zr`, `A`, `B`
-    (N, 2, S), S <= NS candidate slots per wheel, and either `y0`, `dy` or `y` (uniform grid)) into one float64
-    array for `contact_lookup`.
-
-    smooth [m]: width of a centred moving average applied to every field but
-    the gaps (0: the table as it is). It spreads the contact-point jumps of
-    the table (one tread candidate per wheel: at +-0.2 mm the S1002/UIC60
-    tread contact jumps ~14 mm across the tread) over `smooth`, standing in
-    for the load sharing of the two nearly touching tread points that the
-    elastic approach would give (see docs/dynamics.md, Known limits).
-
-    tread: "multi" - every candidate slot of the table (tcsim.contact: three
-    tread candidates and the flange per wheel; the elastic approach shares
-    the load between nearly touching tread points); "single" - the table's
-    tread slots merged into one (the touching tread point of the rigid
-    table, which jumps at the contact-point jumps) plus the flange (a table
-    with fewer than 4 slots is used as it is)."""
-    if tread not in ("multi", "single"):
-        raise ValueError(f"tread contact must be 'multi' or 'single'; got {tread!r}")
-    roll = np.asarray(table.roll, dtype=float)
-    n = roll.shape[0]
-    if hasattr(table, "y0") and hasattr(table, "dy"):
-        y0, dy = float(table.y0), float(table.dy)
-    else:
-        y = np.asarray(table.y, dtype=float)
-        y0, dy = float(y[0]), float(y[1] - y[0])
-    if n < 2 or not dy > 0:
-        raise ValueError(f"contact table needs >= 2 grid points and dy > 0; got N={n}, dy={dy}")
-    if smooth < 0:
-        raise ValueError(f"contact smoothing width must be >= 0 m; got {smooth!r}")
-    w = 2 * int(round(0.5 * smooth / dy)) + 1
-    sm = (lambda a: _moving_average(a, w)) if w > 1 else (lambda a: a)
-    rows = np.zeros((n, NCF))
-    rows[:, 0] = sm(roll)
-    rows[:, 1] = sm(np.asarray(table.dz, dtype=float))
-    ns = np.shape(table.gap)[2] if np.ndim(table.gap) == 3 else 0
-    if not 1 <= ns <= NS:
-        raise ValueError(f"contact table gap must have shape (N, 2, S) with 1 <= S <= {NS}; got {np.shape(table.gap)}")
-    fields = {nm: getattr(table, nm) for nm in _FIELDS}
-    if tread == "single" and ns == NS:
-        fields = _single_tread(table)
-        ns = 2
-    for wi in range(2):
-        for c in range(NS):
-            k = NS * wi + c
-            if c >= ns:
-                rows[:, 2 + 8 * k] = np.inf      # empty slot
-                rows[:, 2 + 8 * k + 1] = 0.46    # finite placeholders (never used)
-                continue
-            for f, nm in enumerate(_FIELDS):
-                arr = np.asarray(fields[nm], dtype=float)
-                if arr.shape != (n, 2, ns):
-                    raise ValueError(f"contact table field {nm!r} must have shape ({n}, 2, {ns}); got {arr.shape}")
-                col = arr[:, wi, c]
-                rows[:, 2 + 8 * k + f] = col if (nm == "gap" or not np.all(np.isfinite(col))) else sm(col)
-    return np.concatenate([[float(n), y0, dy], rows.ravel()])
-
-
-@njit(cache=True)
-def contact_lookup(packed, y, out):
-    """Linear interpolation of every contact-table field at lateral
-    displacement y [m] (clamped to the table) into out (NCF,). A slot whose
-    gap is +inf at either neighbour is reported with gap = +inf (no candidate)."""
-    j, w = grid_cell(y, packed[1], packed[2], int(packed[0]))
-    b0 = 3 + j * NCF
-    b1 = b0 + NCF
-    for c in range(NCF):
-        x0 = packed[b0 + c]
-        x1 = packed[b1 + c]
-        if math.isinf(x0) or math.isinf(x1):
-            out[c] = math.inf
-        else:
-            out[c] = (1.0 - w) * x0 + w * x1
 
 
 class ConeContactTable:

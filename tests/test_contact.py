@@ -289,10 +289,10 @@ def test_rolling_radius_difference_is_odd(table):
 def test_lookup_matches_table(table):
     pk = table.packed()
     assert pk.flags["C_CONTIGUOUS"] and pk.dtype == np.float64
-    assert pk.size == C.HEADER + table.n * C.NOUT
-    out = np.empty(C.NOUT)
+    assert pk.size == 3 + table.n * C.NCF
+    out = np.empty(C.NCF)
     for i in (0, 7, table.n // 2, table.n - 1):
-        assert C.lookup(pk, table.y[i], out) == 0
+        C.contact_lookup(pk, table.y[i], out)
         assert out[C.OUT_ROLL] == pytest.approx(table.roll[i], abs=1e-15)
         assert out[C.OUT_DZ] == pytest.approx(table.dz[i], abs=1e-15)
         for f in C._FIELDS:
@@ -302,7 +302,7 @@ def test_lookup_matches_table(table):
                         getattr(table, f)[i, w, c], abs=1e-13), (f, w, c)
     # midway: linear interpolation; inf gaps stay inf
     i = table.n // 3
-    C.lookup(pk, table.y[i] + 0.5 * table.dy, out)
+    C.contact_lookup(pk, table.y[i] + 0.5 * table.dy, out)
     for w in range(2):
         for c in range(C.NSLOT):
             g0, g1 = table.gap[i, w, c], table.gap[i + 1, w, c]
@@ -317,11 +317,15 @@ def test_lookup_matches_table(table):
 
 
 def test_lookup_outside_and_nan(table):
+    """Beyond the table the end rows are used (clamped); a NaN displacement
+    gives NaN fields (never an index computed from NaN)."""
     pk = table.packed()
-    out = np.empty(C.NOUT)
-    assert C.lookup(pk, 1.0, out) == 1
+    out = np.empty(C.NCF)
+    C.contact_lookup(pk, 1.0, out)
     assert out[C.OUT_ROLL] == pytest.approx(table.roll[-1])
-    assert C.lookup(pk, float("nan"), out) == 2
+    C.contact_lookup(pk, -1.0, out)
+    assert out[C.OUT_DZ] == pytest.approx(table.dz[0])
+    C.contact_lookup(pk, float("nan"), out)
     assert np.all(np.isnan(out))
 
 
@@ -332,6 +336,9 @@ def test_out_index_rejects_bad_names():
         C.out_index("r", 2, 0)
     with pytest.raises(ValueError, match="wheel and slot"):
         C.out_index("r", 0, C.NSLOT)
+    # every (field, wheel, slot) has its own column after roll and dz
+    cols = {C.out_index(f, w, c) for f in C._FIELDS for w in range(2) for c in range(C.NSLOT)}
+    assert cols == set(range(2, C.NCF))
 
 
 def test_bench_lookup_runs(table):

@@ -193,7 +193,7 @@ def test_free_wheelset_in_curve_rolls_purely(spin):
     longitudinal creepage ~ 0. With the nominal spin v / r0 the common part
     1 - r_mean / r0 remains (no spin DOF); with free_rolling (the default,
     D9a) both creepages vanish."""
-    from tcsim.contact import lookup, OUT_GAP, OUT_R, NOUT
+    from tcsim.contact import NCF, contact_lookup
     _, _, tab, _, _ = defaults()
     R, H = 600.0, 0.15
     v = np.sqrt(R * 9.81 * H / 1.5)
@@ -205,11 +205,11 @@ def test_free_wheelset_in_curve_rolls_purely(spin):
     # few mm over the contact jumps: pure rolling holds on average, so compare
     # the cycle mean of the rolling-radius difference at the touching points
     yrel = r["y_ws"][tail, 0] - r["y_track"][tail, 0]
-    out = np.zeros(NOUT)
+    out = np.zeros(NCF)
     pk = tab.packed()
     dr, rm = [], []
     for yy in yrel:
-        lookup(pk, float(yy), out)
+        contact_lookup(pk, float(yy), out)
         rw = [out[C_index("r", tab, w, int(np.argmin([out[C_index("gap", tab, w, c)] for c in range(_nslot(tab))])))]
               for w in range(2)]
         dr.append(rw[0] - rw[1])

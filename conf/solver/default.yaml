@@ -23,12 +23,12 @@ angle_diverge: 0.3   # body/wheelset angle taken as divergence [rad]
 newton_tol: 1.0e-8   # static-equilibrium residual [m/s^2]
 error_fast_velocities: include  # include | exclude the velocities of the stiff DOFs (wheelset z, roll, track) from the step control
 grow_max: 2.0        # largest step growth factor after an accepted step [-]
-contact_smoothing: 0.0     # [m] moving average of the contact table (tcsim.vehicle.pack_contact); 0 = the table as it is.
+contact_smoothing: 0.0     # [m] moving average of the contact table (tcsim.contact.pack_contact); 0 = the table as it is.
                            # Only meant for tread_contact: single, whose one tread candidate per wheel jumps ~14 mm across
                            # the S1002 tread at +-0.2 mm; there 1e-4 (ASSUMPTION) spreads the jump, but QF1 then depends on
                            # the smoothing by 27-50 % on routes 1-6, which is why single is not the default.
 tread_contact: multi       # multi: the table's three tread candidates per wheel + the flange share the load elastically
-                           # (two-point contact handled, MODEL.md §3; tcsim.vehicle.pack_contact) | single: one tread
+                           # (two-point contact handled, MODEL.md §3; tcsim.contact.pack_contact) | single: one tread
                            # candidate per wheel (the rigid table's touching point). With multi the small-amplitude
                            # conicity drops (~0.05 at 1 mm); MODEL.md's literal set (vehicle=hsfv1_literal, c_y = 15 kN s/m)
                            # is linearly unstable at the route speeds with either variant (conf/vehicle/hsfv1.yaml,
