@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from .jobs import Job, batch_root, experiment_jobs
+from .jobs import Job, batch_root, describe, experiment_jobs
 from .run import run_job
 from .schema import validate
 from .store import Store, atomic_write_text
@@ -128,11 +128,11 @@ def run_batch(overrides: Sequence[str] = (), report: bool = True) -> int:
     try:
         base, jobs = experiment_jobs(overrides)
         jc = validate(base)
+        root, diff = batch_root(overrides, (base, jobs))
     except ValueError as e:
         print(f"pipeline.all: invalid config: {e}", file=sys.stderr)
         return 2
     rt = jc.runtime
-    root, diff = batch_root(overrides)
     store = Store(root)
     root.mkdir(parents=True, exist_ok=True)
     manifest = {"experiment": jc.experiment.name, "quick": jc.quick, "overrides": list(overrides), "variant": diff,
@@ -141,7 +141,7 @@ def run_batch(overrides: Sequence[str] = (), report: bool = True) -> int:
     atomic_write_text(root / "experiment.json", json.dumps(manifest, indent=1, sort_keys=True, default=str))
     todo = _order([j for j in jobs if not store.is_done(j.id, j.hash)])
     if diff:
-        print(f"pipeline.all: a variant of {jc.experiment.name!r} ({_describe(diff)}): its own folder {root}",
+        print(f"pipeline.all: a variant of {jc.experiment.name!r} ({describe(diff)}): its own folder {root}",
               flush=True)
     print(f"pipeline.all: experiment {jc.experiment.name!r}{' (quick)' if jc.quick else ''}: {len(jobs)} jobs, "
           f"{len(jobs) - len(todo)} already done, {len(todo)} to run -> {root}", flush=True)
@@ -225,11 +225,6 @@ def run_batch(overrides: Sequence[str] = (), report: bool = True) -> int:
     if interrupted:
         return 130
     return 1 if failed else 0
-
-
-def _describe(diff: dict, n: int = 6) -> str:
-    items = [f"{k}={v!r}" for k, v in diff.items()]
-    return ", ".join(items[:n]) + (f", ... ({len(items)} values)" if len(items) > n else "")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -111,7 +111,9 @@ def main(argv=None) -> int:
         route, v = paper_route(num, shape=Parabola3())
         res = simulate(route, veh, tr, tab, sol, v=v, outputs="qf")
         ref = simulate(route, veh, tr, tab, ref_sol, v=v, outputs="qf")
-        out["qf1_rel_err_parabola"][f"route{num}"] = abs(res.qf["QF1"] - ref.qf["QF1"]) / abs(ref.qf["QF1"])
+        ok = res.status == "ok" and ref.status == "ok"
+        out["qf1_rel_err_parabola"][f"route{num}"] = (abs(res.qf["QF1"] - ref.qf["QF1"]) / abs(ref.qf["QF1"])
+                                                      if ok else float("nan"))
     # (c) scipy LSODA on the first part of route 1, same RHS; ROS2 on the same stretch
     route, v = paper_route(1)
     s_to = route.tc_start + args.scipy_length

@@ -13,6 +13,7 @@ changing the number of workers or the results folder re-runs nothing.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from .config import CONF_DIR
 from .schema import VEHICLE_GROUPS, JobConfig, validate
 
 __all__ = ["Job", "job_from_config", "experiment_jobs", "config_hash", "results_root", "variant", "variant_tag",
-           "job_variant", "batch_root"]
+           "job_variant", "batch_root", "describe"]
 
 #: top-level keys that are not results' content (where and how to run, which batch)
 _NOT_CONTENT = ("runtime", "hydra", "experiment", "quick")
@@ -63,7 +64,7 @@ def _hash_payload(cfg: dict) -> dict:
         keep += ["demand", "initial", "optimiser"]
     elif cfg["job"]["curve"] == "initial":
         keep += ["initial"]
-    return {"tcsim_version": tcsim.__version__, **{k: cfg.get(k) for k in keep}}
+    return {"tcsim_version": tcsim.__version__, **{k: _canon(cfg.get(k)) for k in keep}}
 
 
 def config_hash(cfg: dict) -> str:
@@ -90,27 +91,40 @@ def job_from_config(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Jo
     return Job(jid, jc.job.task, keys, cfg, config_hash(cfg), tuple(overrides))
 
 
+def _canon(v):
+    """Numbers as floats (20 and 20.0 are the same speed), recursively."""
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return v
+    if isinstance(v, (int, float)):
+        return float(v)
+    if isinstance(v, dict):
+        return {k: _canon(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_canon(x) for x in v]
+    return v
+
+
 def _flat(d: dict, pre: str = "") -> dict:
     out = {}
     for k, v in d.items():
         if isinstance(v, dict) and v:
             out.update(_flat(v, f"{pre}{k}."))
         else:
-            out[f"{pre}{k}"] = v
+            out[f"{pre}{k}"] = _canon(v)
     return out
+
+
+_ABSENT = "<absent>"
 
 
 def variant(cfg: dict, reference: dict) -> dict:
     """What `cfg` changes against `reference` in anything a result depends on:
     {dotted key: value of cfg} (runtime, hydra, experiment and quick left out;
-    a key cfg lacks is given as None)."""
+    numbers compared as floats; a key cfg lacks is given as "<absent>")."""
     def content(c):
         return {k: v for k, v in _flat(c).items() if k.split(".")[0] not in _NOT_CONTENT}
     a, b = content(cfg), content(reference)
-    return {k: a.get(k) for k in sorted(set(a) | set(b)) if a.get(k, _MISSING) != b.get(k, _MISSING)}
-
-
-_MISSING = object()
+    return {k: a.get(k, _ABSENT) for k in sorted(set(a) | set(b)) if a.get(k, _ABSENT) != b.get(k, _ABSENT)}
 
 
 def variant_tag(diff: dict) -> str:
@@ -122,9 +136,8 @@ def variant_tag(diff: dict) -> str:
 
 def results_root(cfg: dict | DictConfig, diff: dict | None = None) -> Path:
     """results/<experiment name> (results/quick when quick=true), with
-    -<variant_tag(diff)> appended when the run changes anything a result
-    depends on against the experiment's own configuration (`diff`, from
-    `variant`): a variant never writes into the experiment's folder."""
+    -<variant_tag(diff)> appended for a variant (`diff` from `job_variant` /
+    `batch_root`): a variant never writes into the experiment's folder."""
     if isinstance(cfg, DictConfig):
         cfg = OmegaConf.to_container(cfg, resolve=True)
     name = "quick" if cfg.get("quick") else cfg["experiment"]["name"]
@@ -132,54 +145,122 @@ def results_root(cfg: dict | DictConfig, diff: dict | None = None) -> Path:
     return Path(cfg["runtime"]["results_dir"]) / (f"{name}-{tag}" if tag else name)
 
 
-def _reference_overrides(overrides: Sequence[str], keep_job_keys: bool) -> list[str]:
-    """The overrides that do not change a result's content: runtime, hydra,
-    experiment, quick (and, for one job, the keys that select the job)."""
-    out = []
-    for o in overrides:
-        k = _key(o)
-        if k.split(".")[0].split("/")[0] in _NOT_CONTENT or (keep_job_keys and k in _JOB_KEYS):
-            out.append(o)
-    return out
+#: overrides that only say where / how to run or which of the experiment's jobs to run
+_SELECTION = ("experiment", "experiment.name", "experiment.routes", "experiment.optimise", "experiment.baselines")
 
 
-def _compose_dicts(override_lists):
-    """_compose_many, also from inside a running Hydra app (python -m pipeline.run)."""
-    from hydra.core.global_hydra import GlobalHydra
-    if not GlobalHydra.instance().is_initialized():
-        return _compose_many(override_lists)
-    out = []
-    for ov in override_lists:
-        d = OmegaConf.to_container(_hydra_compose(config_name="config", overrides=list(ov)), resolve=True)
-        d.pop("hydra", None)
-        out.append(d)
+def _is_selection(o: str) -> bool:
+    k = _key(o)
+    return k.split(".")[0].split("/")[0] in ("runtime", "hydra", "quick") or k in _SELECTION
+
+
+def _reference_jobs(overrides: Sequence[str]) -> dict:
+    """job id -> the experiment's own Job (the experiment selected by the
+    selection overrides alone, quick_overrides and job_overrides included)."""
+    return dict(_reference_jobs_cached(tuple(o for o in overrides if _is_selection(o))))
+
+
+@functools.lru_cache(maxsize=16)
+def _reference_jobs_cached(selection: tuple) -> tuple:
+    _, jobs = experiment_jobs(list(selection))
+    return tuple((j.id, j) for j in jobs)
+
+
+def _reference_job(job: Job) -> Job | None:
+    """The experiment's own job of the same id as `job` (one job of
+    python -m pipeline.run), or None when the experiment has no such job
+    (another start curve, a baseline it does not simulate, a route it does
+    not hold, ...). Composed as experiment_jobs composes it: the selection
+    overrides, quick_overrides under quick=true, the job's keys, its
+    job_overrides."""
+    sel = [o for o in job.overrides if _is_selection(o)]
+    (base,) = _compose_dicts([sel])
+    exp = validate(base).experiment
+    extra = list(exp.quick_overrides) if base.get("quick") else []
+    keys = [o for o in job.overrides if _key(o) in ("route", "demand", "job.task", "job.curve")]
+    (cfg,) = _compose_dicts([extra + sel + keys])
+    ref = job_from_config(cfg, extra + sel + keys)
+    per_job = exp.job_overrides.get(ref.id)
+    if per_job:
+        (cfg,) = _compose_dicts([extra + sel + keys + list(per_job)])
+        ref = job_from_config(cfg, extra + sel + keys + list(per_job))
+    route = ref.cfg["route"]
+    member = ref.id == job.id and route["name"] in exp.routes and (
+        (ref.task == "optimise" and exp.optimise and ref.keys["idz"] in route["idz_runs"])
+        or (ref.task == "simulate" and ref.cfg["job"]["curve"] in exp.baselines))
+    return ref if member else None
+
+
+def _job_diff(job: Job, ref: Job | None) -> dict:
+    """`variant` of one job against the experiment's job of the same id; a job
+    the experiment does not have is a variant by itself ("job": its id, and
+    its differences from the same job selected with no other overrides)."""
+    if ref is not None:
+        return variant(job.cfg, ref.cfg)
+    (plain,) = _compose_dicts([[o for o in job.overrides if _is_selection(o) or _key(o) in _JOB_KEYS]])
+    return {"job": job.id, **variant(job.cfg, plain)}
+
+
+def _merge(diffs: dict, jobs: Sequence[Job]) -> dict:
+    """One description of a batch's per-job differences {job id: diff}: a key
+    that holds the same value in every job of the batch is given once
+    ({key: value}), any other with the jobs whose value differs from the
+    experiment's ({key: {job id: value}}). With the experiment's own jobs it
+    determines every job's configuration, so one folder never holds two
+    configurations of one job."""
+    flat = {j.id: _flat(j.cfg) for j in jobs}
+    out = {}
+    for k in sorted({k for d in diffs.values() for k in d}):
+        vals = [json.dumps(f.get(k, _ABSENT), sort_keys=True, default=str) for f in flat.values()]
+        if k != "job" and len(set(vals)) == 1:
+            out[k] = next(d[k] for d in diffs.values() if k in d)
+        else:
+            out[k] = {j: d[k] for j, d in sorted(diffs.items()) if k in d}
     return out
 
 
 def job_variant(job: Job) -> dict:
-    """`variant` of a single job (python -m pipeline.run) against the same job
-    selected with no other overrides (route=, demand=, initial=, job.*)."""
-    (ref,) = _compose_dicts([_reference_overrides(job.overrides, keep_job_keys=True)])
-    return variant(job.cfg, ref)
+    """The variant of a single job (python -m pipeline.run): its differences
+    from the experiment's job of the same id ({} = the experiment's own job)."""
+    d = _job_diff(job, _reference_job(job))
+    return _merge({job.id: d}, [job]) if d else {}
 
 
-def batch_root(overrides: Sequence[str] = ()) -> tuple[Path, dict]:
-    """(results folder, variant) of the batch `python -m pipeline.all overrides`."""
-    (base,) = _compose_dicts([list(overrides)])
-    (ref,) = _compose_dicts([_reference_overrides(overrides, keep_job_keys=False)])
-    diff = variant(base, ref)
+def batch_root(overrides: Sequence[str] = (), experiment: tuple | None = None) -> tuple[Path, dict]:
+    """(results folder, variant) of the batch `python -m pipeline.all overrides`:
+    the experiment's folder when every job equals the experiment's own, else
+    <experiment>-<tag> with the merged per-job differences. `experiment`:
+    the (base, jobs) of experiment_jobs(overrides), if already composed."""
+    base, jobs = experiment if experiment is not None else experiment_jobs(list(overrides))
+    ref = _reference_jobs(overrides)
+    diffs = {j.id: d for j in jobs if (d := _job_diff(j, ref.get(j.id)))}
+    diff = _merge(diffs, jobs) if diffs else {}
     return results_root(base, diff), diff
 
 
+def _compose_dicts(override_lists):
+    return _compose_many(override_lists)
+
+
+def describe(diff: dict, n: int = 6) -> str:
+    """A variant's changes in one line (the first n, then how many)."""
+    items = [f"{k}={v!r}" for k, v in diff.items()]
+    return ", ".join(items[:n]) + (f", ... ({len(items)} changes)" if len(items) > n else "")
+
+
 def _compose_many(override_lists: Sequence[Sequence[str]]) -> list[dict]:
-    out = []
+    """Composed configs (plain dicts), also from inside a running Hydra app
+    (python -m pipeline.run, where Hydra is already initialised)."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    def one(ov):
+        d = OmegaConf.to_container(_hydra_compose(config_name="config", overrides=list(ov)), resolve=True)
+        d.pop("hydra", None)
+        return d
+    if GlobalHydra.instance().is_initialized():
+        return [one(ov) for ov in override_lists]
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        for ov in override_lists:
-            c = _hydra_compose(config_name="config", overrides=list(ov))
-            d = OmegaConf.to_container(c, resolve=True)
-            d.pop("hydra", None)
-            out.append(d)
-    return out
+        return [one(ov) for ov in override_lists]
 
 
 def _key(ov: str) -> str:

@@ -42,7 +42,9 @@ def _manifest(root: Path) -> dict:
         md = read_metadata(f)
         if md.get("job_id"):
             jobs[md["job_id"]] = {"id": md["job_id"], "config": md["config"], "config_hash": md["config_hash"]}
-    return {"experiment": root.name, "quick": root.name == "quick", "jobs": list(jobs.values())}
+    var = root / "variant.json"
+    return {"experiment": root.name.split("-")[0], "quick": root.name.split("-")[0] == "quick",
+            "variant": json.loads(var.read_text()) if var.exists() else {}, "jobs": list(jobs.values())}
 
 
 def _route_specs(manifest: dict) -> dict:

@@ -30,7 +30,7 @@ import pandas as pd
 
 import tcsim
 
-from .jobs import Job, job_from_config, job_variant, results_root
+from .jobs import Job, describe, job_from_config, job_variant, results_root
 from .model import Model, warm_caches
 from .store import Store
 
@@ -239,6 +239,16 @@ class WarmCaches(_Callback):
             print(f"pipeline.run: cache warm-up skipped ({type(e).__name__}: {e})", file=sys.stderr)
 
 
+def _record_variant(root: Path, diff: dict) -> None:
+    """root/variant.json: what this variant folder changes (its tag is the
+    hash of it; the report names it)."""
+    from .store import atomic_write_text
+    root.mkdir(parents=True, exist_ok=True)
+    p = root / "variant.json"
+    if not p.exists():
+        atomic_write_text(p, json.dumps(diff, indent=1, sort_keys=True, default=str))
+
+
 def _hydra_main():
     import hydra
     from hydra.core.hydra_config import HydraConfig
@@ -253,10 +263,18 @@ def _hydra_main():
             if HydraConfig.get().mode == RunMode.RUN:
                 raise SystemExit(2) from None
             return {"id": None, "status": "invalid", "error": str(e)}  # a sweep goes on with its other jobs
-        diff = job_variant(job)
+        try:
+            diff = job_variant(job)
+        except ValueError as e:
+            print(f"pipeline.run: invalid config: {e}", file=sys.stderr)
+            if HydraConfig.get().mode == RunMode.RUN:
+                raise SystemExit(2) from None
+            return {"id": job.id, "status": "invalid", "error": str(e)}
         root = results_root(job.cfg, diff)
+        if diff:
+            _record_variant(root, diff)
         rec = run_job(job, root)
-        note = f" (a variant: {', '.join(f'{k}={v!r}' for k, v in list(diff.items())[:6])})" if diff else ""
+        note = f" (a variant: {describe(diff)})" if diff else ""
         print(f"{job.id}: {rec['status']} ({rec.get('wall_s', 0.0):.1f} s) -> {root}{note}")
         if rec["status"] == "failed":
             print(rec["traceback"], file=sys.stderr)

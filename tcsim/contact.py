@@ -694,7 +694,7 @@ def _single_tread(table):
     return out
 
 
-def pack_contact(table, smooth: float = 0.0, tread: str = "single") -> np.ndarray:
+def pack_contact(table, smooth: float = 0.0, tread: str = "multi") -> np.ndarray:
     """Pack a contact table (any object with the docs/INTERFACES.md fields
     `roll`, `dz` (N,), `gap`, `r`, `delta`, `yw`, `yr`, `zr`, `A`, `B`
     (N, 2, S), S <= NS candidate slots per wheel, and either `y0`, `dy` or `y` (uniform grid)) into one float64
@@ -724,8 +724,8 @@ def pack_contact(table, smooth: float = 0.0, tread: str = "single") -> np.ndarra
         y0, dy = float(y[0]), float(y[1] - y[0])
     if n < 2 or not dy > 0:
         raise ValueError(f"contact table needs >= 2 grid points and dy > 0; got N={n}, dy={dy}")
-    if smooth < 0:
-        raise ValueError(f"contact smoothing width must be >= 0 m; got {smooth!r}")
+    if not (isinstance(smooth, (int, float)) and math.isfinite(smooth) and smooth >= 0):
+        raise ValueError(f"contact smoothing width must be a finite number >= 0 m; got {smooth!r}")
     w = 2 * int(round(0.5 * smooth / dy)) + 1
     sm = (lambda a: _moving_average(a, w)) if w > 1 else (lambda a: a)
     rows = np.zeros((n, NCF))
@@ -757,8 +757,10 @@ def pack_contact(table, smooth: float = 0.0, tread: str = "single") -> np.ndarra
 @njit(cache=True)
 def contact_lookup(packed, y, out):
     """Linear interpolation of every contact-table field at lateral
-    displacement y [m] (clamped to the table) into out (NCF,). A slot whose
-    gap is +inf at either neighbour is reported with gap = +inf (no candidate)."""
+    displacement y [m] (clamped to the table) into out (NCF,). A column that
+    is infinite at either neighbour is reported as +inf: only the gaps hold
+    infinities (+inf: no candidate, an empty slot), pack_contact keeps every
+    other column finite. A NaN y gives NaN everywhere."""
     if not (y == y):             # NaN: no cell (int(nan) would index anywhere)
         for c in range(NCF):
             out[c] = math.nan

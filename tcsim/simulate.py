@@ -445,7 +445,7 @@ def _integrate(y, t_end, h0, jac_every, jac_stale, grow_max, ew, atol_q, atol_u,
 _PACKED: dict[int, tuple[Any, np.ndarray, float]] = {}
 
 
-def _packed_contact(contact, smooth=0.0, tread="single"):
+def _packed_contact(contact, smooth=0.0, tread="multi"):
     """(packed array, centred rolling radius r0) of a contact table, cached per
     object, smoothing width [m] and tread model (tcsim.contact.pack_contact)."""
     key = (id(contact), float(smooth), tread)
@@ -762,7 +762,7 @@ def simulate(route, vehicle: VehicleParams, track: TrackParams, contact, solver:
 
 
 # --------------------------------------------------------- critical speed
-def offset_state(y, contact, y_off, smooth=0.0, tread="single"):
+def offset_state(y, contact, y_off, smooth=0.0, tread="multi"):
     """Copy of the state y with both wheelsets moved laterally by y_off [m]
     onto the contact table's rigid position there (roll and height follow the
     table, so the start carries no spurious penetration)."""

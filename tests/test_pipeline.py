@@ -84,11 +84,12 @@ def test_hash_covers_what_results_depend_on():
         return job_from_config(compose(["route=route3", "demand=idz2", *ov])).hash
 
     assert h() == h("runtime.n_jobs=1", "runtime.results_dir=/elsewhere", "experiment.routes=[route3]")
-    assert h() != h("vehicle.body.mass=20000")
+    assert h() != h("vehicle.body.mass=16000")
+    assert h() == h("vehicle.body.mass=20000")       # the default 20000.0: numbers are hashed as floats
     assert h() != h("route.v=20.0")
     assert h() != h("optimiser.i_lim=5")
     # the surrogate does not use the vehicle groups: they do not enter its hash
-    assert h("model=surrogate") == h("model=surrogate", "vehicle.body.mass=20000")
+    assert h("model=surrogate") == h("model=surrogate", "vehicle.body.mass=16000")
     # a baseline simulation does not depend on the optimiser
     sim = ["job.task=simulate", "job.curve=parabola3"]
     assert h(*sim) == h(*sim, "optimiser.i_lim=5", "demand=idz1")
@@ -219,10 +220,17 @@ def test_failing_job_does_not_stop_the_others(tmp_path, capsys):
         "optimise-route1-idz1-y1", "optimise-route1-idz2-y1", "simulate-route1-initial-y1"]
     assert "FAILED simulate-route1-parabola3" in capsys.readouterr().err
     assert (root / "report" / "index.html").exists()
-    # fixing the job and re-running runs only that one
+    # re-running the same batch retries only the failed job (the done ones are kept)
+    done = {k: (root / "jobs" / f"{k}.json").stat().st_mtime_ns for k, r in recs.items() if r["status"] == "done"}
+    failed_t = (root / "jobs/simulate-route1-parabola3.json").stat().st_mtime_ns
+    assert run_batch(ov, report=False) == 1
+    assert done == {k: (root / "jobs" / f"{k}.json").stat().st_mtime_ns for k in done}
+    assert (root / "jobs/simulate-route1-parabola3.json").stat().st_mtime_ns > failed_t
+    # without the failing override the batch is another configuration: its own folder, all done
     ov_fixed = [o for o in ov if not o.startswith("experiment.job_overrides")]
     assert run_batch(ov_fixed, report=False) == 0
-    assert json.loads((root / "jobs/simulate-route1-parabola3.json").read_text())["status"] == "done"
+    fixed = batch_root(ov_fixed)[0]
+    assert fixed != root and json.loads((fixed / "jobs/simulate-route1-parabola3.json").read_text())["status"] == "done"
 
 
 def test_dead_worker_is_recorded_and_the_batch_goes_on(tmp_path):
@@ -235,8 +243,11 @@ def test_dead_worker_is_recorded_and_the_batch_goes_on(tmp_path):
     assert recs["simulate-route3-parabola3"]["status"] == "failed"
     assert "worker process died" in recs["simulate-route3-parabola3"]["error"]
     # every other job ends done (one running beside the crash may be failed with it; a re-run redoes it)
-    assert run_batch([o for o in ov if not o.startswith("experiment.job_overrides")], report=False) == 0
-    assert sum(json.loads(p.read_text())["status"] == "done" for p in jobs_dir.glob("*.json")) == 5
+    # (re-running the same batch would run the one crashing job serially in this process: not here)
+    # without the crashing override (another configuration, its own folder) every job is done
+    fixed = [o for o in ov if not o.startswith("experiment.job_overrides")]
+    assert run_batch(fixed, report=False) == 0
+    assert sum(json.loads(p.read_text())["status"] == "done" for p in (batch_root(fixed)[0] / "jobs").glob("*.json")) == 5
 
 
 def test_resume_after_kill_gives_identical_results(tmp_path):
@@ -404,23 +415,49 @@ def test_kink_summary_counts_only_clear_swaps_and_reports_failures():
 
 
 def test_variants_never_write_into_the_experiment_folder(tmp_path):
-    """Output folders follow the config's content: the paper's own jobs go to
-    results/paper, anything that changes a result (a route, vehicle or solver
-    value) to results/paper-<tag>, the same tag for the same change; where and
-    how to run (runtime, experiment selection) changes nothing."""
+    """Output folders follow the jobs' content: results/paper holds only the
+    paper's own jobs (configs equal to the experiment's, numbers compared as
+    floats); any batch or single run that changes a job goes to
+    results/paper-<tag>, where the tag fixes every job's configuration (one
+    folder never holds two configurations of one job); where and how to run
+    changes nothing."""
     rd = f"runtime.results_dir={tmp_path}"
-    assert batch_root([rd]) == (tmp_path / "paper", {})
-    assert batch_root([rd, "runtime.n_jobs=1", "experiment.routes=[route3]"])[0] == tmp_path / "paper"
-    assert batch_root([rd, "quick=true"])[0] == tmp_path / "quick"
-    root, diff = batch_root([rd, "solver.kinks=impulse"])
-    assert diff == {"solver.kinks": "impulse"} and root.name == "paper-" + root.name.split("-")[1]
-    assert batch_root([rd, "solver.kinks=impulse"])[0] == root != batch_root([rd, "solver.kinks=pointwise"])[0]
+    paper = tmp_path / "paper"
+    own = {q: {j.id: j.hash for j in experiment_jobs([rd] + (["quick=true"] if q else []))[1]} for q in (0, 1)}
+
+    def batch(*ov):
+        base_jobs = experiment_jobs([rd, *ov])
+        root, diff = batch_root([rd, *ov], base_jobs)
+        ref = own[int("quick=true" in ov)]
+        changed = [j.id for j in base_jobs[1] if ref.get(j.id) != j.hash]
+        assert (root.name in ("paper", "quick")) == (not changed), (ov, changed)   # the folder <-> the jobs
+        return root, diff
+    assert batch() == (paper, {})
+    assert batch("runtime.n_jobs=1", "experiment.routes=[route3]")[0] == paper
+    assert batch("route.R=600")[0] == paper                          # 600 == 600.0: the same job
+    # a value that equals route 1's but changes routes 3-6
+    r, d = batch("route.v=30.79")
+    assert r != paper and d == {"route.v": 30.79} and batch("experiment.routes=[route3]", "route.v=30.79")[0] == r
+    assert batch("route.v=20")[0] == batch("route.v=20.0")[0]
+    # one job's override is not the same variant as everybody's
+    r1, d1 = batch("experiment.job_overrides={optimise-route1-idz1-y1: ['optimiser.i_lim=5']}")
+    r2, d2 = batch("optimiser.i_lim=5")
+    assert d1 == {"optimiser.i_lim": {"optimise-route1-idz1-y1": 5.0}} and d2 == {"optimiser.i_lim": 5.0}
+    assert len({r1, r2, paper}) == 3
+    # quick: the quick batch's own jobs stay in results/quick, anything else does not
+    assert batch("quick=true", "optimiser.i_lim=12", "optimiser.max_restarts=0")[0] == tmp_path / "quick"
+    assert batch("quick=true", "experiment.quick_overrides=['optimiser.i_lim=700']")[0].name.startswith("quick-")
 
     def job_root(*ov):
-        job = job_from_config(compose(list(ov) + [rd]), list(ov) + [rd])
-        return results_root(job.cfg, job_variant(job)), job_variant(job)
-    assert job_root("route=route3", "demand=idz2") == (tmp_path / "paper", {})
+        job = job_from_config(compose([*ov, rd]), [*ov, rd])
+        d = job_variant(job)
+        return results_root(job.cfg, d), d
+    assert job_root("route=route3", "demand=idz2") == (paper, {})
     r3, d3 = job_root("route=route3", "vehicle.body.mass=16000.0")
-    r4, d4 = job_root("route=route4", "vehicle.body.mass=16000.0")
-    assert d3 == d4 == {"vehicle.body.mass": 16000.0} and r3 == r4 != tmp_path / "paper"
-    assert job_root("route=route3", "route.R=400.0")[1] == {"route.R": 400.0}
+    r4, _ = job_root("route=route4", "vehicle.body.mass=16000")
+    assert d3 == {"vehicle.body.mass": 16000.0} and r3 == r4 == batch("vehicle.body.mass=16000")[0] != paper
+    # jobs the experiment does not have, and a full-length job beside the quick batch
+    assert job_root("route=route3", "initial=y2")[1] == {"job": {"optimise-route3-idz1-y2": "optimise-route3-idz1-y2"}}
+    assert job_root("route=route3", "job.task=simulate", "job.curve=bloss")[0] != paper
+    rq, dq = job_root("quick=true", "route=route3")
+    assert rq.name.startswith("quick-") and dq["optimiser.i_lim"] == 700.0

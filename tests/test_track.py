@@ -189,3 +189,17 @@ def test_centre_line_ends_on_the_circle():
     psi0 = r.l0 / (2 * r.R)
     centre = p0 + r.R * np.array([-np.sin(psi0), np.cos(psi0)])
     assert np.linalg.norm(p1 - centre) == pytest.approx(r.R, rel=1e-6)
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("R", -5.0, "R must be > 0"), ("l0", 0.0, "l0 must be > 0"), ("hand", "up", "hand must be one of"),
+    ("H", 2.0, "below the rail spacing"), ("degree", 2, "degree must be an integer >= 3"),
+    ("idz_runs", (1, 4), "idz_runs must hold demands 1, 2, 3"), ("v", 0.0, "speed v must be > 0"),
+])
+def test_route_spec_refuses_bad_geometry(field, value, words):
+    """A configured route is checked when it is built (before any job runs),
+    naming the route and what is wrong."""
+    import dataclasses as dc
+    spec = route_spec(3)
+    with pytest.raises(ValueError, match=words):
+        dc.replace(spec, **{field: value})
