@@ -448,16 +448,6 @@ def make_report(root: str | Path) -> Path:
     return out
 
 
-def _flat(d: dict, pre: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{pre}{k}."))
-        else:
-            out[f"{pre}{k}"] = v
-    return out
-
-
 def _vehicle_section(jobs: list, out: Path) -> tuple[list[str], str]:
     """Notes naming the vehicle as ASSUMED (MODEL.md §4) with its differences
     from MODEL.md's set (conf/vehicle/hsfv1_literal.yaml), and the html of
@@ -466,6 +456,7 @@ def _vehicle_section(jobs: list, out: Path) -> tuple[list[str], str]:
     from tcsim import modal
 
     from .config import compose
+    from .jobs import _flat
     from .model import Model
     from .schema import validate
 
