@@ -174,15 +174,15 @@ def _reference_job(job: Job) -> Job | None:
     overrides, quick_overrides under quick=true, the job's keys, its
     job_overrides."""
     sel = [o for o in job.overrides if _is_selection(o)]
-    (base,) = _compose_dicts([sel])
+    (base,) = _compose_many([sel])
     exp = validate(base).experiment
     extra = list(exp.quick_overrides) if base.get("quick") else []
     keys = [o for o in job.overrides if _key(o) in ("route", "demand", "job.task", "job.curve")]
-    (cfg,) = _compose_dicts([extra + sel + keys])
+    (cfg,) = _compose_many([extra + sel + keys])
     ref = job_from_config(cfg, extra + sel + keys)
     per_job = exp.job_overrides.get(ref.id)
     if per_job:
-        (cfg,) = _compose_dicts([extra + sel + keys + list(per_job)])
+        (cfg,) = _compose_many([extra + sel + keys + list(per_job)])
         ref = job_from_config(cfg, extra + sel + keys + list(per_job))
     route = ref.cfg["route"]
     member = ref.id == job.id and route["name"] in exp.routes and (
@@ -197,7 +197,7 @@ def _job_diff(job: Job, ref: Job | None) -> dict:
     its differences from the same job selected with no other overrides)."""
     if ref is not None:
         return variant(job.cfg, ref.cfg)
-    (plain,) = _compose_dicts([[o for o in job.overrides if _is_selection(o) or _key(o) in _JOB_KEYS]])
+    (plain,) = _compose_many([[o for o in job.overrides if _is_selection(o) or _key(o) in _JOB_KEYS]])
     return {"job": job.id, **variant(job.cfg, plain)}
 
 
@@ -236,10 +236,6 @@ def batch_root(overrides: Sequence[str] = (), experiment: tuple | None = None) -
     diffs = {j.id: d for j in jobs if (d := _job_diff(j, ref.get(j.id)))}
     diff = _merge(diffs, jobs) if diffs else {}
     return results_root(base, diff), diff
-
-
-def _compose_dicts(override_lists):
-    return _compose_many(override_lists)
 
 
 def describe(diff: dict, n: int = 6) -> str:

@@ -90,15 +90,14 @@ def linearise(vehicle, track, contact, solver, v: float, *, dofs: Sequence[int] 
     tcsim.simulate.static_equilibrium (MODEL.md §6 checks 8, 9).
     Returns (A (2n, 2n) over [q_dofs, u_dofs], equilibrium state (36,), dofs).
     """
-    from .simulate import _prepare, _rhs, static_equilibrium, straight_route
+    from .simulate import _rhs, _straight_prepare, static_equilibrium
     v = _check_speed(v)
     if not (h_q > 0 and h_u > 0):
         raise ValueError(f"difference steps h_q, h_u must be > 0; got {h_q!r}, {h_u!r}")
     idx = _check_dofs(dofs)
     y0 = static_equilibrium(vehicle, track, contact, solver, v=float(v), free_wheelset=free_wheelset,
                             free_load=free_load)
-    prep = _prepare(straight_route(40.0), vehicle, track, contact, solver, float(v), s_start=10.0,
-                    free_wheelset=free_wheelset, free_load=free_load, s_max=30.0)
+    prep = _straight_prepare(vehicle, track, contact, solver, v, free_wheelset=free_wheelset, free_load=free_load)
     n = idx.size
     cols = np.concatenate([idx, NQ + idx])
     A = np.zeros((2 * n, 2 * n))

@@ -511,6 +511,14 @@ def _rhs(prep, t, y):
     return f, aux, bad
 
 
+def _straight_prepare(vehicle, track, contact, solver, v, *, creep=True, free_wheelset=False, free_load=0.0,
+                      route=None):
+    """The straight-track set-up of the static equilibrium (and of its
+    linearisation, tcsim.modal): body frame at s = 10 m of a 40 m straight."""
+    return _prepare(straight_route(40.0) if route is None else route, vehicle, track, contact, solver, v,
+                    s_start=10.0, creep=creep, free_wheelset=free_wheelset, free_load=free_load, s_max=30.0)
+
+
 _EQ_CACHE: dict = {}
 
 
@@ -529,10 +537,8 @@ def static_equilibrium(vehicle: VehicleParams, track: TrackParams, contact, solv
     hit = _EQ_CACHE.get(key)
     if hit is not None and hit[0] is contact:
         return hit[1].copy()
-    if route is None:
-        route = straight_route(40.0)
-    prep = _prepare(route, vehicle, track, contact, solver, v, s_start=10.0, creep=creep,
-                    free_wheelset=free_wheelset, free_load=free_load, s_max=30.0)
+    prep = _straight_prepare(vehicle, track, contact, solver, v, creep=creep, free_wheelset=free_wheelset,
+                             free_load=free_load, route=route)
     b, w = vehicle.body, vehicle.wheelset
     s_ = vehicle.suspension
     g = GRAVITY
