@@ -8,8 +8,9 @@ STAMP   := $(VENV)/.installed
 .PHONY: all quick test bench bench-opt clean-results help
 
 help:
-	@echo "make all      reproduce the paper (16 optimisation jobs) into results/paper/, the best-known optima"
-	@echo "              (experiment best, 21 nested multi-start jobs) into results/best/, one report of both"
+	@echo "make all      reproduce the paper (16 optimisation jobs) into results/paper/, then the best-known optima"
+	@echo "              (experiment best: nested multi-start jobs, one start from each paper optimum) into"
+	@echo "              results/best/, one report of both (results/paper/report/index.html)"
 	@echo "make quick    the same pipeline end to end with a small evaluation limit (smoke test)"
 	@echo "make test     run the test suite"
 	@echo "make bench    benchmarks: simulation time, QF1 error vs reference, FASTSIM, contact lookup"
@@ -21,17 +22,22 @@ $(STAMP): pyproject.toml
 	$(VPY) -m pip install -q -e '.[test]'
 	@touch $(STAMP)
 
-# experiment best first (no report of its own), then paper, whose report has best's section; a failed job of
-# one experiment does not stop the other (the exit status is the worse of the two)
+# experiment paper first (its optima are one of best's starts per cell), then best, both without a report,
+# then the report of both (paper again: every job done, so only the report stage runs); a failed job of one
+# experiment does not stop the other (the exit status is the worst of the three)
 all: $(STAMP)
-	$(VPY) -m pipeline.all experiment=best $(if $(QUICK),quick=true,) --no-report; s=$$?; \
-	$(VPY) -m pipeline.all $(if $(QUICK),quick=true,); t=$$?; exit $$(( s > t ? s : t ))
+	$(VPY) -m pipeline.all $(if $(QUICK),quick=true,) --no-report; s=$$?; \
+	$(VPY) -m pipeline.all experiment=best $(if $(QUICK),quick=true,) --no-report; t=$$?; \
+	$(VPY) -m pipeline.all $(if $(QUICK),quick=true,); u=$$?; \
+	m=$$(( s > t ? s : t )); exit $$(( m > u ? m : u ))
 
 quick: $(STAMP)
 	$(MAKE) all QUICK=1
 
+# two pytest-xdist workers (the machine's two cores); the kernels are compiled once before they start
+# (tests/conftest.py)
 test: $(STAMP)
-	$(VPY) -m pytest -q
+	$(VPY) -m pytest -q -n 2
 
 bench: $(STAMP)
 	$(VPY) -m pipeline.bench

@@ -4,7 +4,8 @@ Runs in one process and prints a table:
  (a) median wall time of a QF-only route simulation (route 1 and route 5 with
      their initial curves) after a JIT warm-up, >= 5 runs each;
  (b) relative QF1 error of the default solver settings against a reference
-     of the same model at a 4x finer step and 100x tighter tolerances;
+     of the same model at a 4x finer step and 100x tighter tolerances (and
+     the error of every reading QF1, QF1a, QF1d, kinked parabola included);
  (c) the same simulation through scipy.integrate.solve_ivp (LSODA) with the
      same numba right-hand side, and the speed ratio;
  (d) per-call times of the right-hand side, FASTSIM (tcsim.creep.bench_fastsim)
@@ -132,7 +133,9 @@ def _profile(route, system, v):
         "steps: right-hand side (2 per step)": n_rhs * rhs,
         "  of which FASTSIM (creep forces)": n_rhs * (rhs - rhs_nocreep),
         "finite-difference Jacobian": njac * jac_s,
-        "  of which car-body columns (contact forces reused)": njac * 12 * rhs_reuse,
+        # a Jacobian: 1 + 13 full evaluations (the wheelset sides' columns in pairs) and 12 + 13 with the
+        # contact forces reused (the car body's columns; the body rows of each pair)
+        "  of which evaluations with the contact forces reused": njac * 25 * rhs_reuse,
         "W matrix, LU and two solves": n_lu * lu_s + (steps - n_lu) * 0.2 * lu_s,
     }
     ts_setup = []
@@ -189,6 +192,29 @@ def _scipy_run(route, system, v, s_from, s_to, method):
     return wall, q, sol_.status, len(sol_.t)
 
 
+def _print(out, rows, rows_sp, wall_own, r_own, s_from, s_to, sol) -> None:
+    """The bench's table on stdout."""
+    prof = out["profile"]
+    readings = tuple(out["qf_rel_err"])
+    print(f"{'route':8s} {'median [s]':>11s} {'QF1':>10s} {'QF1 ref':>10s} {'rel err':>9s}  status")
+    for key, med, q, qr, e, st in rows:
+        print(f"{key:8s} {med:11.3f} {q:10.6f} {qr:10.6f} {e:9.2e}  {st}")
+    print("QF1 error of the kinked 3rd-degree parabola (same reference): "
+          + ", ".join(f"{k} {e:.2e}" for k, e in out["qf1_rel_err_parabola"].items()))
+    print("largest QF error of each reading over these cases: "
+          + ", ".join(f"{q} {max(out['qf_rel_err'][q].values()):.2e}" for q in readings))
+    for method, wall_sp, n_sp, st_sp, q_sp in rows_sp:
+        print(f"scipy {method} (route 1, s = {s_from:.0f}..{s_to:.0f} m): {wall_sp:.2f} s ({n_sp} points, status "
+              f"{st_sp}); ROS2 same stretch {wall_own:.3f} s; speed-up {wall_sp / wall_own:.1f}x "
+              f"(QF1 over TC start..{s_to:.0f} m: {method} {q_sp:.6f}, ROS2 {r_own.qf['QF1']:.6f})")
+    print(f"profile of a QF-only route 1 simulation ({prof['wall_s'] * 1e3:.0f} ms; {prof['accepted_steps']} steps, "
+          f"{prof['rejected_steps']} rejected, {prof['jacobians']} Jacobians, {prof['rhs_calls']} RHS calls):")
+    for k, x in prof["parts_s"].items():
+        print(f"  {k:55s} {x * 1e3:7.1f} ms  {prof['parts_pct'][k]:5.1f} %")
+    print(f"RHS call {out['rhs_call_s'] * 1e6:.2f} us, FASTSIM call {out['fastsim_call_s'] * 1e6:.3f} us "
+          f"({sol.fastsim_nx}x{sol.fastsim_ny}), contact lookup {out['contact_lookup_s'] * 1e9:.1f} ns")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pipeline.bench", description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=5, help="timed runs per route (>= 5)")
@@ -202,7 +228,9 @@ def main(argv=None) -> int:
     from .config import load_system, paper_route
     system = load_system()
     sol = system.solver
-    out = {"sim_median_s": {}, "qf1": {}, "qf1_ref": {}, "qf1_rel_err": {}, "settings": dc.asdict(sol)}
+    readings = ("QF1", "QF1a", "QF1d")
+    out = {"sim_median_s": {}, "qf1": {}, "qf1_ref": {}, "qf1_rel_err": {}, "settings": dc.asdict(sol),
+           "qf_rel_err": {q: {} for q in readings}}
     rows = []
     rows_sp = []
     for num in (1, 5):
@@ -217,6 +245,8 @@ def main(argv=None) -> int:
         out["qf1"][key] = res.qf["QF1"]
         out["qf1_ref"][key] = ref.qf["QF1"]
         out["qf1_rel_err"][key] = err
+        for q in readings:      # every reading's error (the project's default is model.qf, QF1d)
+            out["qf_rel_err"][q][key] = abs(res.qf[q] - ref.qf[q]) / abs(ref.qf[q])
         rows.append((key, med, res.qf["QF1"], ref.qf["QF1"], err, res.status))
     # (b') the same error for the kinked 3rd-degree parabola (its slope jumps make it the hardest case;
     # informative, not one of the issue's keys): routes 1, 3, 5
@@ -229,6 +259,9 @@ def main(argv=None) -> int:
         ok = res.status == "ok" and ref.status == "ok"
         out["qf1_rel_err_parabola"][f"route{num}"] = (abs(res.qf["QF1"] - ref.qf["QF1"]) / abs(ref.qf["QF1"])
                                                       if ok else float("nan"))
+        for q in readings:
+            out["qf_rel_err"][q][f"parabola_route{num}"] = (abs(res.qf[q] - ref.qf[q]) / abs(ref.qf[q])
+                                                            if ok else float("nan"))
     # (c) scipy's LSODA, Radau and BDF on the first part of route 1 (from the default start into the TC),
     # same RHS and tolerances; ROS2 on the same stretch
     from tcsim.simulate import start_of
@@ -264,21 +297,7 @@ def main(argv=None) -> int:
     out["contact_lookup_s"] = C.bench_lookup(system.contact)
     # (e) profile of one simulation (route 1): which part costs what
     out["profile"] = prof = _profile(route, system, v)
-    print(f"{'route':8s} {'median [s]':>11s} {'QF1':>10s} {'QF1 ref':>10s} {'rel err':>9s}  status")
-    for key, med, q, qr, e, st in rows:
-        print(f"{key:8s} {med:11.3f} {q:10.6f} {qr:10.6f} {e:9.2e}  {st}")
-    print("QF1 error of the kinked 3rd-degree parabola (same reference): "
-          + ", ".join(f"{k} {e:.2e}" for k, e in out["qf1_rel_err_parabola"].items()))
-    for method, wall_sp, n_sp, st_sp, q_sp in rows_sp:
-        print(f"scipy {method} (route 1, s = {s_from:.0f}..{s_to:.0f} m): {wall_sp:.2f} s ({n_sp} points, status "
-              f"{st_sp}); ROS2 same stretch {wall_own:.3f} s; speed-up {wall_sp / wall_own:.1f}x "
-              f"(QF1 over TC start..{s_to:.0f} m: {method} {q_sp:.6f}, ROS2 {r_own.qf['QF1']:.6f})")
-    print(f"profile of a QF-only route 1 simulation ({prof['wall_s'] * 1e3:.0f} ms; {prof['accepted_steps']} steps, "
-          f"{prof['rejected_steps']} rejected, {prof['jacobians']} Jacobians, {prof['rhs_calls']} RHS calls):")
-    for k, x in prof["parts_s"].items():
-        print(f"  {k:55s} {x * 1e3:7.1f} ms  {prof['parts_pct'][k]:5.1f} %")
-    print(f"RHS call {out['rhs_call_s'] * 1e6:.2f} us, FASTSIM call {out['fastsim_call_s'] * 1e6:.3f} us "
-          f"({sol.fastsim_nx}x{sol.fastsim_ny}), contact lookup {out['contact_lookup_s'] * 1e9:.1f} ns")
+    _print(out, rows, rows_sp, wall_own, r_own, s_from, s_to, sol)
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".bench.", suffix=".json", dir=path.parent)

@@ -13,6 +13,7 @@ changing the number of workers or the results folder re-runs nothing.
 """
 from __future__ import annotations
 
+import copy
 import functools
 import hashlib
 import json
@@ -72,8 +73,16 @@ SOURCE_ROOT = Path(tcsim.__file__).resolve().parent.parent
 
 def _module_imports(path: Path, root: Path) -> set[Path]:
     """Project modules (tcsim/, pipeline/) imported anywhere in one file."""
+    st = path.stat()
+    return set(_module_imports_cached(str(path), str(root), st.st_mtime_ns, st.st_size))
+
+
+@functools.lru_cache(maxsize=512)
+def _module_imports_cached(path_s: str, root_s: str, mtime_ns: int, size: int) -> tuple:
+    """`_module_imports` of one version of a file (its modification time and size in the key)."""
     import ast
 
+    path, root = Path(path_s), Path(root_s)
     pkg = path.parent.name
     out = set()
     for n in ast.walk(ast.parse(path.read_text())):
@@ -90,7 +99,7 @@ def _module_imports(path: Path, root: Path) -> set[Path]:
                 p = root / parts[0] / f"{parts[1]}.py"
                 if p.exists():
                     out.add(p)
-    return out
+    return tuple(sorted(out))
 
 
 def code_files(cfg: dict, root: Path | str | None = None) -> list[Path]:
@@ -430,21 +439,41 @@ def _compose_many(override_lists: Sequence[Sequence[str]]) -> list[dict]:
     (python -m pipeline.run, where Hydra is already initialised)."""
     from hydra.core.global_hydra import GlobalHydra
 
+    stamp = _conf_stamp()
+    todo = [tuple(ov) for ov in override_lists if (tuple(ov), stamp) not in _COMPOSED]
+
     def one(ov):
         d = OmegaConf.to_container(_hydra_compose(config_name="config", overrides=list(ov)), resolve=True)
         d.pop("hydra", None)
         return d
-    if GlobalHydra.instance().is_initialized():
-        return [one(ov) for ov in override_lists]
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return [one(ov) for ov in override_lists]
+    if todo:
+        if GlobalHydra.instance().is_initialized():
+            got = [one(ov) for ov in todo]
+        else:
+            with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+                got = [one(ov) for ov in todo]
+        if len(_COMPOSED) > 4096:
+            _COMPOSED.clear()
+        _COMPOSED.update({(ov, stamp): d for ov, d in zip(todo, got)})
+    return [copy.deepcopy(_COMPOSED[(tuple(ov), stamp)]) for ov in override_lists]
+
+
+#: composed configs (every caller gets its own deep copy) by (overrides, `_conf_stamp`)
+_COMPOSED: dict = {}
+
+
+def _conf_stamp() -> tuple:
+    """The state of the conf tree (every file's path, modification time and size): a composed config
+    is reused only while it holds."""
+    return tuple((str(p.relative_to(CONF_DIR)), p.stat().st_mtime_ns, p.stat().st_size)
+                 for p in sorted(CONF_DIR.rglob("*.yaml")))
 
 
 def _key(ov: str) -> str:
     return ov.lstrip("+~").split("=", 1)[0]
 
 
-def experiment_jobs(overrides: Sequence[str] = ()) -> tuple[dict, list[Job]]:
+def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tuple[dict, list[Job]]:
     """(base config, jobs) of the experiment selected by `overrides`.
 
     The experiment's own `overrides` (experiment.overrides) come first, then
@@ -458,8 +487,10 @@ def experiment_jobs(overrides: Sequence[str] = ()) -> tuple[dict, list[Job]]:
     route.idz_runs that has a tighter IDZ k in idz_runs also starts from the
     best optimum of the cell (route, k) (`nested_plan`): initial=optimum
     with the source job ids and their config hashes, so a dependant's hash
-    changes with its sources'. Sources come before their dependants in the
-    returned list.
+    changes with its sources'. With experiment.polish_from (and `polish`),
+    each cell also starts from the other experiment's stored optimum of the
+    same problem (`_polish_jobs`). Sources come before their dependants in
+    the returned list.
     """
     overrides = list(overrides)
     clash = [o for o in overrides if _key(o) in _JOB_KEYS or _key(o).split(".")[0] == "initial"]
@@ -485,6 +516,8 @@ def experiment_jobs(overrides: Sequence[str] = ()) -> tuple[dict, list[Job]]:
         for curve in exp.baselines:
             plan.append([f"route={rname}", "job.task=simulate", f"job.curve={curve}"])
     jobs = _compose_jobs(plan, extra + overrides, exp)
+    for other in exp.polish_from if polish else ():
+        jobs += _polish_jobs(other, jobs, overrides, extra + overrides, exp)
     while nested:   # dependants whose sources are all composed, a level at a time (IDZ 2 before IDZ 1)
         ready = _ready(nested, jobs)
         nested = [n for n in nested if n not in ready]
@@ -503,6 +536,54 @@ def experiment_jobs(overrides: Sequence[str] = ()) -> tuple[dict, list[Job]]:
     return base, jobs
 
 
+#: route keys that make an optimisation problem (the initial curve and the name do not)
+PROBLEM_KEYS = ("degree", "idz_runs", "v", "l0", "R", "H", "hand", "l_st", "l_cc", "s_rail")
+
+
+def route_problem(route: dict) -> str:
+    """The optimisation problem of a composed route config (its PROBLEM_KEYS) as a comparable text:
+    routes 2, 4 and 6 of the paper are routes 1, 3 and 5 with another initial curve."""
+    return json.dumps({k: (float(route[k]) if isinstance(route.get(k), (int, float)) and not isinstance(route.get(k), bool)
+                           else route.get(k)) for k in PROBLEM_KEYS}, sort_keys=True)
+
+
+_NOTICES: set = set()
+
+
+def _polish_jobs(other: str, jobs: list, overrides: Sequence[str], common: list, exp) -> list:
+    """One more warm start per optimisation cell of `jobs` (experiment.polish_from): the stored
+    optima of experiment `other` (composed with the same overrides but the experiment's) for the same
+    IDZ and optimisation problem (`route_problem`), done in its results folder with the config hash it
+    composes today. A cell without any gets no such job, and a notice says so once."""
+    from .store import Store
+
+    mine = [f"experiment={other}"] + [o for o in overrides if _key(o).split(".")[0].split("/")[0] != "experiment"]
+    composed = experiment_jobs(mine, polish=False)
+    root, _ = batch_root(mine, composed)
+    store = Store(root)
+    done = [j for j in composed[1] if j.task == "optimise" and store.is_done(j.id, j.hash)]
+    cells = sorted({(_plan_route(j), j.keys["idz"]) for j in jobs if j.task == "optimise"})
+    plans, missing = [], []
+    for rname, idz in cells:
+        prob = route_problem(next(j for j in jobs if j.task == "optimise" and _plan_route(j) == rname).cfg["route"])
+        src = [j for j in done if j.keys["idz"] == idz and route_problem(j.cfg["route"]) == prob]
+        if not src:
+            missing.append(f"{rname} IDZ {idz}")
+            continue
+        plans.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
+                      f"initial.variant=from-{other}", _list_override("initial.sources", [j.id for j in src]),
+                      _list_override("initial.source_hashes", [j.hash for j in src]),
+                      _list_override("initial.source_results", [root.name] * len(src))])
+    note = (f"experiment {exp.name}: no stored {other} optimum in {root} for {', '.join(missing)}; those cells get "
+            f"no from-{other} start (run python -m pipeline.all experiment={other} first, as make all does)")
+    if missing and note not in _NOTICES:
+        _NOTICES.add(note)
+        import sys
+
+        print(note, file=sys.stderr)
+    return _compose_jobs(plans, common, exp)
+
+
 def nested_plan(idz_runs: Sequence[int]) -> list[tuple[int, int]]:
     """[(idz, k)]: the IDZ idz of idz_runs starts from the optimum of k, the
     next tighter IDZ of idz_runs (k > idz; the feasible set of IDZ k lies
@@ -519,7 +600,9 @@ def job_stage(job: Job, by_id: dict) -> int:
     init = job.cfg.get("initial", {})
     if job.task != "optimise" or init.get("kind") != "optimum":
         return 0
-    return 1 + max((job_stage(by_id[s], by_id) if s in by_id else 0) for s in init["sources"])
+    folders = list(init.get("source_results") or []) or [""] * len(init["sources"])
+    return 1 + max((job_stage(by_id[s], by_id) if s in by_id and not f else 0)   # another folder's: done
+                   for s, f in zip(init["sources"], folders))
 
 
 def _ready(nested, jobs):

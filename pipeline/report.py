@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .jobs import route_problem
 from .store import coeffs_of, manifest, read_table
 
 __all__ = ["make_report", "table4_frame", "ranking_frame", "best_frame", "best_section", "best_root_of", "main"]
@@ -750,14 +751,6 @@ def best_root_of(root: str | Path) -> Path | None:
 
 
 #: route keys that define a route's optimisation problem (all but its name, number and initial curve)
-_PROBLEM_KEYS = ("degree", "idz_runs", "v", "l0", "R", "H", "hand", "l_st", "l_cc", "s_rail")
-
-
-def _problem(route: dict) -> str:
-    return json.dumps({k: (float(route[k]) if isinstance(route.get(k), (int, float)) and not isinstance(route.get(k), bool)
-                           else route.get(k)) for k in _PROBLEM_KEYS}, sort_keys=True)
-
-
 def _twin_routes(best_routes: dict) -> dict:
     """{paper route name: the route of the best folder with the same optimisation problem} over
     conf/route/route1-6.yaml (routes 2, 4, 6 are routes 1, 3, 5 with another initial curve) and the
@@ -765,15 +758,27 @@ def _twin_routes(best_routes: dict) -> dict:
     from .config import CONF_DIR
     from omegaconf import OmegaConf
 
-    by_problem = {_problem(r): name for name, r in best_routes.items()}
+    by_problem = {route_problem(r): name for name, r in best_routes.items()}
     out = {name: name for name in best_routes}
     for n in range(1, 7):
         p = CONF_DIR / "route" / f"route{n}.yaml"
         if p.exists():
             r = OmegaConf.to_container(OmegaConf.load(p), resolve=True)
-            if r["name"] not in out and _problem(r) in by_problem:
-                out[r["name"]] = by_problem[_problem(r)]
+            if r["name"] not in out and route_problem(r) in by_problem:
+                out[r["name"]] = by_problem[route_problem(r)]
     return out
+
+
+def _residual(row, columns) -> float:
+    """Largest |constraint residual| of a stored optimum under its own demand (normalisation, end
+    conditions): 0 to rounding for the methods over the exact feasible set, up to ~1e-3 for the paper's
+    moving-penalty method."""
+    from tcsim.curves import demand
+
+    dem = demand(int(row["degree"]), int(row["idz"]))
+    c = coeffs_of(row, columns)
+    A = np.array([0.0 if math.isnan(c.get(p, math.nan)) else c[p] for p in dem.powers])
+    return float(np.max(np.abs(dem.residuals(A))))
 
 
 def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> pd.DataFrame:
@@ -785,13 +790,14 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
     from both): column computed_on. Columns: route, computed_on, degree, idz; qf (its QF [m/s^2]);
     pct_initial (100 qf / QF of the route's own initial curve, Table 1: the f_initial of the cell's
     job started from it), pct_parabola (100 qf / QF of the 3rd-degree parabola on the route, its
-    baseline simulation); method; start (the winning job's start: y1 | y2 | from-idz<k>) and start_job
+    baseline simulation); method; start (the winning job's start: y1 | y2 | from-idz<k> | from-paper) and start_job
     (a warm start's source job); simulations (of the winning job) and cell_simulations (all jobs of
     the cell); converged (own stopping test and restart check); own_test, own_tol, own_value;
     restart_gain (the restart check's relative improvement); starts (stored jobs of the cell); nested
     (qf <= the next tighter IDZ's on the route; True where there is none); A_prime; and with
     `paper_root` (a paper-method folder) paper_qf (the paper method's optimum of the cell, from the
-    route's initial curve) and best_le_paper."""
+    route's initial curve), best_le_paper and paper_residual (the largest constraint residual of that
+    optimum: the penalty method may end off the demand, and best starts from it made feasible)."""
     best_root = Path(best_root)
     opt = read_table(best_root, "optimum")
     if opt.empty:
@@ -840,6 +846,7 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
                 pc = paper[(paper["route"] == name) & (paper["idz"] == idz)]
                 row["paper_qf"] = float(pc["f_best"].iloc[0]) if len(pc) else math.nan
                 row["best_le_paper"] = bool(row["qf"] <= row["paper_qf"]) if len(pc) else None
+                row["paper_residual"] = _residual(pc.iloc[0], paper.columns) if len(pc) else math.nan
             rows.append(row)
     t = pd.DataFrame(rows)
     nested = []
@@ -865,7 +872,9 @@ def _best_rows(t: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
                ("" if math.isnan(r["own_value"]) else f"{r['own_value']:.1e}") + f" / {r['own_tol']:.0e}",
                f"{r['restart_gain']:.1e}" if not math.isnan(r["restart_gain"]) else ""]
         if paper:
-            row += [f"{r['paper_qf']:.5g}" if not math.isnan(r["paper_qf"]) else "",
+            off = r.get("paper_residual", math.nan)
+            row += [(f"{r['paper_qf']:.5g}" if not math.isnan(r["paper_qf"]) else "")
+                    + (f" (off the demand by {off:.1e})" if off >= 1e-9 else ""),
                     "" if r["best_le_paper"] is None else ("yes" if r["best_le_paper"] else "no")]
         row += ["yes" if r["nested"] else "NO", r["A_prime"]]
         rows.append([str(c) for c in row])
@@ -889,8 +898,9 @@ def best_section(root: str | Path, out: str | Path) -> str:
     conv = int(t["converged"].sum())
     nested = int(t["nested"].sum())
     summary = (f"{len(t)} cells; converged (own stopping test and restart check) {conv}/{len(t)}; nesting "
-               f"QF(IDZ 1) <= QF(IDZ 2) <= QF(IDZ 3) holds in {nested}/{len(t)}; median simulations per cell "
-               f"(all its starts) {float(t['cell_simulations'].median()):.0f}"
+               f"QF(IDZ 1) <= QF(IDZ 2) <= QF(IDZ 3) holds in {nested}/{len(t)}; median simulations per cell: "
+               f"{float(t['simulations'].median()):.0f} of the winning start, "
+               f"{float(t['cell_simulations'].median()):.0f} of all its starts"
                + (f"; best-known <= paper method in {int(t['best_le_paper'].fillna(False).sum())}/"
                   f"{int(t['best_le_paper'].notna().sum())}" if "best_le_paper" in t.columns else "") + ".")
     md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
@@ -900,7 +910,9 @@ def best_section(root: str | Path, out: str | Path) -> str:
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows)
     rel = "" if broot == root else f" (folder {html.escape(broot.name)}/)"
     return (f"<h2>Best-known optimum per cell (experiment best{rel})</h2><p>Per route x IDZ cell the lowest "
-            f"stored optimum over its starts: y1, y2 and, nested, the optimum of the next tighter IDZ of the route "
+            f"stored optimum over its starts: y1, y2, the paper method's optimum of the cell (from-paper, where "
+            f"the paper batch has stored it; its count of simulations is the polish alone, without the paper "
+            f"method's own) and, nested, the optimum of the next tighter IDZ of the route "
             f"(IDZ 2 from IDZ 3, IDZ 1 from IDZ 2), so QF(IDZ 1) &le; QF(IDZ 2) &le; QF(IDZ 3) by construction. "
             f"Converged = the method's own stopping test holds and a restart from the final point gains less than "
             f"restart_rtol. Routes 2, 4 and 6 are the optimisation problems of routes 1, 3 and 5 (the paper's "

@@ -266,7 +266,10 @@ def start_of(job: Job, store: Store, dem) -> tuple:
     if init["kind"] != "optimum":
         return init["variant"], {"start_job": "", "start_f": math.nan}
     best = None
-    for sid, shash in zip(init["sources"], init["source_hashes"]):
+    folders = list(init.get("source_results") or []) or [""] * len(init["sources"])
+    own = store
+    for sid, shash, folder in zip(init["sources"], init["source_hashes"], folders):
+        store = Store(Path(job.cfg["runtime"]["results_dir"]) / folder) if folder else own
         rec = store.record(sid)
         if rec is None:
             raise SourceError(f"source job {sid} has no record in {store.root.name}/ (not run yet)")
@@ -283,9 +286,24 @@ def start_of(job: Job, store: Store, dem) -> tuple:
         row = pd.read_parquet(path).iloc[0]
         if best is None or float(row["f_best"]) < best[1]:
             coeffs = {p: a for p, a in coeffs_of(row, row.index).items() if not math.isnan(a)}
-            best = (sid, float(row["f_best"]), coeffs)
+            best = (f"{folder}/{sid}" if folder else sid, float(row["f_best"]), coeffs)
     sid, f, coeffs = best
-    return PolyCurve(coeffs, name=f"optimum of {sid}"), {"start_job": sid, "start_f": f}
+    return _feasible_start(coeffs, dem, sid), {"start_job": sid, "start_f": f}
+
+
+def _feasible_start(coeffs: dict, dem, sid: str):
+    """The stored optimum `coeffs` (power -> A') as a start that meets the demand `dem` exactly: the
+    moving-penalty method of the paper ends slightly off the demand's constraints (up to 1e-3 in
+    g'(1) on routes 5 and 6), and the methods over the exact feasible set need a feasible start, so an
+    optimum off them by more than 1e-9 is replaced by the nearest feasible A' = A0 + N N^T (A' - A0)
+    (orthogonal projection onto the feasible set; one of the same method is left as it is)."""
+    from tcsim.curves import PolyCurve
+
+    A = np.array([float(coeffs.get(p, 0.0)) for p in dem.powers])
+    extra = {p: a for p, a in coeffs.items() if p not in dem.powers and a != 0}
+    if extra or np.max(np.abs(dem.residuals(A))) <= 1e-9:
+        return PolyCurve(coeffs, name=f"optimum of {sid}")
+    return PolyCurve(dict(zip(dem.powers, dem.from_free(dem.to_free(A)))), name=f"optimum of {sid} (made feasible)")
 
 
 def _run_optimise(job: Job, store: Store, model: Model) -> tuple[list, dict]:

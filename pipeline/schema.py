@@ -21,7 +21,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from .config import build
+from .config import CONF_DIR, build
 
 __all__ = [
     "DemandCfg", "InitialCfg", "ModelCfg", "JobCfg", "ExperimentCfg", "RuntimeCfg", "JobConfig",
@@ -62,13 +62,17 @@ class InitialCfg:
     the dependant's config hash changes with its sources' (pipeline.jobs sets
     them; a stored source of another hash is refused). Any optimum of a
     tighter demand meets a looser one (PAPER-NOTES §3), so the sources must
-    have a higher IDZ on the same route.
+    have a higher IDZ on the same route, or the same IDZ (another
+    experiment's optimum of the same problem). `source_results`: per source
+    the results folder that holds it, under runtime.results_dir ("" or none
+    given: the job's own folder; "paper": the paper-method batch).
     """
 
     kind: str
     variant: str
     sources: tuple[str, ...] = ()
     source_hashes: tuple[str, ...] = ()
+    source_results: tuple[str, ...] = ()
 
     def __post_init__(self):
         _choice("initial.kind", self.kind, ("standard", "optimum"))
@@ -87,6 +91,13 @@ class InitialCfg:
         if len(self.source_hashes) != len(self.sources):
             raise ValueError(f"initial.source_hashes: one config hash per source job; got {len(self.source_hashes)} "
                              f"for {len(self.sources)} sources {list(self.sources)}")
+        if self.source_results and len(self.source_results) != len(self.sources):
+            raise ValueError(f"initial.source_results: one results folder per source job (or none: all in the "
+                             f"job's own folder); got {len(self.source_results)} for {len(self.sources)} sources")
+        bad = [r for r in self.source_results if not isinstance(r, str) or "/" in r or r in (".", "..")]
+        if bad:
+            raise ValueError(f"initial.source_results: plain folder names under runtime.results_dir (e.g. paper); "
+                             f"got {bad}")
 
 
 @dataclass(frozen=True)
@@ -161,7 +172,11 @@ class ExperimentCfg:
     IDZ of route.idz_runs; baselines: curves simulated in full per route
     ("initial", "parabola3", ...); quick_overrides: Hydra overrides that
     quick=true adds to every job (a small evaluation limit); job_overrides:
-    job id -> extra overrides of that job only.
+    job id -> extra overrides of that job only; starts / nested: the start
+    curves of every cell and the nested warm starts (pipeline.jobs);
+    polish_from: other experiments (e.g. paper) whose stored optimum of the
+    same optimisation problem starts one more job per cell (initial
+    from-<experiment>), where that batch has stored it.
     """
 
     name: str
@@ -173,6 +188,7 @@ class ExperimentCfg:
     overrides: tuple[str, ...] = ()
     starts: tuple[str, ...] = ()
     nested: bool = False
+    polish_from: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.job_overrides is None:
@@ -191,6 +207,9 @@ class ExperimentCfg:
             _choice("experiment.starts[]", st, ("y1", "y2"))
         if len(set(self.starts)) != len(self.starts):
             raise ValueError(f"experiment.starts: each start once; got {list(self.starts)}")
+        for other in self.polish_from:
+            _choice("experiment.polish_from[]", other, tuple(sorted(
+                p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if p.stem != self.name)))
         if self.nested and not self.starts:
             raise ValueError("experiment.nested needs experiment.starts (e.g. [y1, y2]): the tightest IDZ of a "
                              "route has no tighter optimum to start from")

@@ -156,7 +156,7 @@ F_GAP, F_R, F_DELTA, F_YW, F_YR, F_ZR, F_A, F_B = range(NF)
 NCF = OUT_SLOT0 + NF * 2 * NS
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def slot_offset(w, c):
     """Index of the first field (the gap) of wheel w's slot c in a packed row / `out`."""
     return OUT_SLOT0 + NF * (NS * w + c)
@@ -728,7 +728,7 @@ def pack_contact(table, smooth: float = 0.0, tread: str = "multi") -> np.ndarray
     return np.concatenate([[float(n), y0, dy], rows.ravel()])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_lookup(packed, y, out):
     """Linear interpolation of every contact-table field at lateral
     displacement y [m] (clamped to the table) into out (NCF,). A column that
@@ -751,7 +751,7 @@ def contact_lookup(packed, y, out):
             out[c] = (1.0 - w) * x0 + w * x1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _bench_loop(packed, ys, out):
     acc = 0.0
     for j in range(ys.size):

@@ -97,6 +97,8 @@ __all__ = [
     "kalker_coefficients_nb",
     "flexibilities",
     "fastsim",
+    "fastsim_work",
+    "FASTSIM_WORK_ROWS",
     "fastsim_L",
     "fastsim_original_L",
     "bench_fastsim",
@@ -250,7 +252,7 @@ _DS = (_S_MAX - _S_MIN) / (_NS - 1)
 _INVC_TABLE = np.ascontiguousarray(np.exp(-_ln_c_columns(np.linspace(_S_MIN, _S_MAX, _NS))))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kalker_coefficients_nb(a_over_b, nu):
     """Numba version of `kalker_coefficients` (scalars): linear look-up of 1/C
     in ln(a/b) on a 4001-point table (relative difference < 3e-5), then the
@@ -283,7 +285,7 @@ def kalker_coefficients_nb(a_over_b, nu):
     return 1.0 / inv11, 1.0 / inv22, 1.0 / inv23
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def flexibilities(a, b, G, C11, C22, C23):
     """FASTSIM flexibilities (L1, L2, L3) [m/Pa] of Eq. (3) from the semi-axes
     a, b [m], shear modulus G [Pa] and Kalker's coefficients [-]."""
@@ -312,6 +314,7 @@ _WY = 8    # dx_j dy y_j
 _IG = 9    # 1 / (1 - eta_j^2)
 _SL = 10   # 1.0 where the previous element slipped, else 0.0
 _NWK = 11
+FASTSIM_WORK_ROWS = _NWK   # rows of the work array of `fastsim_work`
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -381,8 +384,14 @@ def fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
         raise ValueError("fastsim: friction coefficient mu must be >= 0")
     if N <= 0.0 or a <= 0.0 or b <= 0.0 or mu == 0.0:
         return 0.0, 0.0, 0.0
+    return _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, np.empty((_NWK, ny)))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+def _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk):
+    """The march of `fastsim_L` (N, a, b, mu > 0) with the per-strip work
+    array wk (FASTSIM_WORK_ROWS, >= ny) given by the caller."""
     inv_nx = 1.0 / nx
-    wk = np.empty((_NWK, ny))
     gmul = _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk)
     px, py, cx, cy, cs = wk[_PX], wk[_PY], wk[_CX], wk[_CY], wk[_CS]
     gg, ww, wa, wy, ig, sl = wk[_GG], wk[_WW], wk[_WA], wk[_WY], wk[_IG], wk[_SL]
@@ -506,7 +515,7 @@ def fastsim_original_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     return fx, fy, mz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fastsim(xi, eta, phi, a, b, N, mu, G, nu, nx, ny):
     """Kalker's FASTSIM on the Hertz ellipse (Kalker 1982 [3]), slip update (6).
 
@@ -532,6 +541,18 @@ def fastsim(xi, eta, phi, a, b, N, mu, G, nu, nx, ny):
     C11, C22, C23 = kalker_coefficients_nb(a / b, nu)
     L1, L2, L3 = flexibilities(a, b, G, C11, C22, C23)
     return fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny)
+
+
+@njit(cache=True, error_model="numpy")
+def fastsim_work(xi, eta, phi, a, b, N, mu, G, nu, nx, ny, wk):
+    """`fastsim` with its per-strip work array wk (FASTSIM_WORK_ROWS, >= ny)
+    given by the caller (a hot loop allocates it once, not per contact);
+    nx, ny >= 1 and mu >= 0 are the caller's to check."""
+    if N <= 0.0 or a <= 0.0 or b <= 0.0 or mu == 0.0:
+        return 0.0, 0.0, 0.0
+    C11, C22, C23 = kalker_coefficients_nb(a / b, nu)
+    L1, L2, L3 = flexibilities(a, b, G, C11, C22, C23)
+    return _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk)
 
 
 @njit(cache=True)

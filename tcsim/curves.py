@@ -129,11 +129,17 @@ class PolyCurve:
     def y_shape(self, x, order: int = 0) -> np.ndarray:
         """d^order/dx^order of Y(x) = sum A_i x^i (so y = l0^2/R * Y)."""
         x = np.asarray(x, dtype=float)
-        out = np.zeros_like(x)
+        top = max(self.coeffs)
+        if top < order:
+            return np.zeros_like(x)
+        c = np.zeros(top - order + 1)          # c[m]: coefficient of x^m, highest power first for Horner
         for p, a in self.coeffs.items():
-            if p - order < 0:
-                continue
-            out = out + _falling(p, order) * float(a) * x ** (p - order)
+            if p >= order:
+                c[top - p] = _falling(p, order) * float(a)
+        out = np.full_like(x, c[0])
+        for cm in c[1:]:
+            out *= x
+            out += cm
         return out
 
     def dg(self, x, order: int = 0) -> np.ndarray:

@@ -272,7 +272,7 @@ def _build_table():
 _TABLE = _build_table()
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _coef_nb(A, B):
     """(m, n, r) for curvatures A, B > 0 by table look-up in ln(max/min)."""
     if not (A > 0.0 and B > 0.0):
@@ -294,7 +294,7 @@ def _coef_nb(A, B):
     return math.exp(lm), math.exp(ln_), math.exp(lr)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_ab_nb(A, B, N, E_star):
     """Numba version of `hertz_ab` (scalars): (a, b) [m] from A, B [1/m], N [N], E* [Pa]."""
     if N <= 0.0:
@@ -306,7 +306,7 @@ def hertz_ab_nb(A, B, N, E_star):
     return n * c, m * c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_penetration_nb(A, B, N, E_star):
     """Numba version of `hertz_penetration`: delta [m] from N [N], Eq. (6)."""
     if N <= 0.0:
@@ -316,7 +316,7 @@ def hertz_penetration_nb(A, B, N, E_star):
     return r * (f * f * 0.5 * (A + B)) ** (1.0 / 3.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_normal_force_nb(A, B, penetration, E_star):
     """Numba version of `hertz_normal_force`: N [N] from delta [m], Eq. (7)."""
     if penetration <= 0.0:
@@ -326,7 +326,7 @@ def hertz_normal_force_nb(A, B, penetration, E_star):
     return KH * penetration * math.sqrt(penetration)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_contact_nb(A, B, penetration, E_star):
     """Normal force and ellipse from the approach in one look-up.
 

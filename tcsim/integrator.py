@@ -69,7 +69,7 @@ INFO_CLIMB = 200   # info[0] = INFO_CLIMB + wheel: Y/Q beyond Nadal's limit too 
 
 
 # ----------------------------------------------------------- linear algebra
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu(M, piv):
     """In-place LU with partial pivoting; returns 1 if singular."""
     n = M.shape[0]
@@ -98,7 +98,7 @@ def lu(M, piv):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_solve(M, piv, b):
     """Solve in place with the factors of `lu`."""
     n = M.shape[0]
@@ -120,34 +120,76 @@ def lu_solve(M, piv, b):
         b[i] = s / M[i, i]
 
 
-@njit(cache=True)
+# the wheelset-side columns of the Jacobian, paired: column c of the leading wheelset (its positions y, z, roll,
+# yaw, its track mass's y, z, the same velocities and its spin rate) and column c of the trailing one
+_PAIR0 = np.array([WS0 + i for i in range(WS_STRIDE)] + [TRK0 + i for i in range(TRK_STRIDE)]
+                  + [NQ + WS0 + i for i in range(WS_STRIDE)] + [NQ + TRK0 + i for i in range(TRK_STRIDE)]
+                  + [NQ + SPIN0], dtype=np.int64)
+_PAIR1 = np.array([WS0 + WS_STRIDE + i for i in range(WS_STRIDE)] + [TRK0 + TRK_STRIDE + i for i in range(TRK_STRIDE)]
+                  + [NQ + WS0 + WS_STRIDE + i for i in range(WS_STRIDE)]
+                  + [NQ + TRK0 + TRK_STRIDE + i for i in range(TRK_STRIDE)] + [NQ + SPIN0 + 1], dtype=np.int64)
+# owner of each acceleration row: -1 the car body, 0 / 1 the leading / trailing wheelset side (wheelset, track
+# mass, spin)
+_ROW_SIDE = np.array([-1] * WS0 + [0] * WS_STRIDE + [1] * WS_STRIDE + [0] * TRK_STRIDE + [1] * TRK_STRIDE + [0, 1],
+                     dtype=np.int64)
+
+
+@njit(cache=True, error_model="numpy")
 def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk):
     """Forward-difference Jacobian of the accelerations J (NQ, NY) at (t, y),
     f0 = dy/dt there. The car body's columns (positions and velocities)
     reuse the contact forces of an evaluation at y (they do not depend on
-    the body's state): they are taken first, with the work array's reuse flag."""
+    the body's state): they are taken first, with the work array's reuse flag.
+    The two wheelset sides are coupled only through the car body, so each
+    column of the leading side is differenced together with the same column
+    of the trailing side (each side's rows are its own column's); the body's
+    rows of the pair are separated by one more evaluation with the contact
+    forces reused, the leading column alone (the suspension does not depend
+    on the contact forces)."""
     p, fdata, fs0, fds, gdata, ctab = model
     accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)   # contact forces at y
     nb = WS0                                    # the car body's DOFs come first (tcsim.state)
-    for jj in range(NY):
-        # column order: body positions, body velocities, then the rest
-        j = jj if jj < nb else (NQ + jj - nb if jj < 2 * nb else (jj - nb if jj < NQ + nb else jj))
-        if SPIN0 <= j < NQ:
-            for i in range(NQ):
-                J[i, j] = 0.0               # the spin angles are cyclic: nothing depends on them
-            continue
-        for i in range(NY):
-            ytmp[i] = y[i]
-        hj = 1e-7 if j < NQ else 1e-5
-        ytmp[j] += hj
-        wk[WK_FLAG] = 1.0 if jj < 2 * nb else 0.0
+    for i in range(NY):
+        ytmp[i] = y[i]
+    for jj in range(2 * nb):                    # body positions, then body velocities
+        j = jj if jj < nb else NQ + jj - nb
+        ytmp[j] = y[j] + (1e-7 if j < NQ else 1e-5)
+        hj = ytmp[j] - y[j]
+        wk[WK_FLAG] = 1.0
         accelerations(t, ytmp, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)
+        ytmp[j] = y[j]
         for i in range(NQ):
             J[i, j] = (ftmp[NQ + i] - f0[NQ + i]) / hj
+    for j in range(SPIN0, NQ):
+        for i in range(NQ):
+            J[i, j] = 0.0                       # the spin angles are cyclic: nothing depends on them
+    for c in range(_PAIR0.shape[0]):
+        j0, j1 = _PAIR0[c], _PAIR1[c]
+        step = 1e-7 if j0 < NQ else 1e-5
+        ytmp[j0] = y[j0] + step
+        ytmp[j1] = y[j1] + step
+        h0, h1 = ytmp[j0] - y[j0], ytmp[j1] - y[j1]
+        wk[WK_FLAG] = 0.0
+        accelerations(t, ytmp, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)
+        for i in range(NQ):
+            d = ftmp[NQ + i] - f0[NQ + i]
+            side = _ROW_SIDE[i]
+            J[i, j0] = d / h0 if side == 0 else 0.0
+            J[i, j1] = d / h1 if side == 1 else 0.0
+            if side < 0:
+                J[i, j1] = d                    # both columns' change, separated below
+        ytmp[j1] = y[j1]
+        wk[WK_FLAG] = 1.0                       # the leading column alone: the body's rows
+        accelerations(t, ytmp, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)
+        ytmp[j0] = y[j0]
+        for i in range(nb):
+            d0 = ftmp[NQ + i] - f0[NQ + i]
+            J[i, j0] = d0 / h0
+            J[i, j1] = (J[i, j1] - d0) / h1
     wk[WK_FLAG] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _build_W(J, h, M, piv):
     gh = GAMMA * h
     for i in range(NQ):
@@ -157,7 +199,7 @@ def _build_W(J, h, M, piv):
     return lu(M, piv)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve_W(J, h, M, piv, f, k, tmp):
     """k = W^-1 f with W = I - gamma h [[0, I], [Kq, Cu]] (R4)."""
     gh = GAMMA * h
@@ -173,7 +215,7 @@ def _solve_W(J, h, M, piv, f, k, tmp):
 
 
 # ------------------------------------------------------------ step pieces
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _seg_integral(sa, sb, fa, fb, lo, hi):
     """Trapezoid integral of the linear interpolant over [sa, sb] cut to [lo, hi]."""
     if sb <= lo or sa >= hi or sb <= sa:
@@ -187,7 +229,7 @@ def _seg_integral(sa, sb, fa, fb, lo, hi):
     return 0.5 * (ga + gb) * (b - a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _check_state(y, aux, limits, climb_t, h, info):
     """0 ok, 1 diverged, 2 derailed. info[0] = which quantity, info[1] = value."""
     yq_lim, t_lim, y_der, y_div, a_div, y_ref = limits
@@ -220,7 +262,7 @@ def _check_state(y, aux, limits, climb_t, h, info):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rot_back(dth, phi, x, y_, z):
     """Q^T (x, y, z): Q the rotation by dth [rad] about the frame axis
     a = (0, cos phi, -sin phi) (the pitch axis of R = Rz Ry(theta) Rx(phi) in
@@ -232,7 +274,7 @@ def _rot_back(dth, phi, x, y_, z):
     return x * c - cx * s, y_ * c - cy * s + ay * d, z * c - cz * s + az * d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pitch_jump(y, b, dth, phi, p):
     """The relative state of frame b's bodies (0 body, 1 / 2 leading /
     trailing wheelset with its track mass) after its frame's pitch jumps by
@@ -271,7 +313,7 @@ def _pitch_jump(y, b, dth, phi, p):
     y[NQ + to + TRK_Y], y[NQ + to + TRK_Z] = y_, z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _kink_jump(y, b, dwx, dwy, dwz, p):
     """Relative velocities after the jump (dwx, dwy, dwz) [rad/s] of the
     angular velocity of frame b (0 body, 1 leading, 2 trailing wheelset with
@@ -304,7 +346,7 @@ def _kink_jump(y, b, dwx, dwy, dwz, p):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _error_norm(y, k1, k2, h, atol_q, atol_u, rtol, ew):
     """(max scaled error of 0.5 h |k1 + k2| (R5), the state component that holds it)."""
     err = 0.0
@@ -324,7 +366,7 @@ def _error_norm(y, k1, k2, h, atol_q, atol_u, rtol, ew):
 # integrals) lives in its locals across iterations, and every piece that can
 # stand alone (linear algebra, error norm, state checks, kink jumps,
 # integrals) is a function of its own above.
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ros2(y, t_end, model, ctl, events, window, limits, store, outs):
     """Integrate the prepared system `model` from t = 0 to t_end [s] from
     state y (modified in place). Returns (status code, samples stored).

@@ -96,7 +96,7 @@ class Kink:
     phi: float = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def grid_cell(x, x0, dx, n):
     """Cell j and weight w of x on the uniform grid x0 + i dx, i = 0..n-1, for
     linear interpolation (1-w) f[j] + w f[j+1], clamped to the grid's ends."""
@@ -109,7 +109,7 @@ def grid_cell(x, x0, dx, n):
     return j, u - j
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def interp_row(data, s0, ds, s, out):
     """Linear interpolation of one FrameTable row at arc length s into `out`
     (clamped to the table's ends)."""
@@ -188,14 +188,25 @@ class Route:
 
     def _g(self, s, order: int) -> np.ndarray:
         """d^order g/ds^order along the route (0 on the straight, 1 on the CC)."""
+        return self._gtab(s, order + 1)[order]
+
+    def _gtab(self, s, n: int = 4) -> np.ndarray:
+        """(n, *s.shape): d^k g/ds^k for k = 0..n-1 along the route (g = 0 on
+        the straight and 1 on the CC, its derivatives 0 there); the shape is
+        evaluated on the transition's points only."""
         s = np.asarray(s, dtype=float)
-        x = (s - self.l_st) / self.l0
+        x = ((s - self.l_st) / self.l0).ravel()
+        # a point within rounding of the TC start or end is on it (a table node there takes the
+        # transition's one-sided value whichever way l0 or l_st were rounded)
+        x = np.where(np.abs(x) < 1e-12, 0.0, np.where(np.abs(x - 1.0) < 1e-12, 1.0, x))
+        out = np.zeros((n, x.size))
+        out[0][x > 1.0] = 1.0
         inside = (x >= 0.0) & (x <= 1.0)
-        xc = np.clip(x, 0.0, 1.0)
-        val = np.asarray(self.shape.dg(xc, order), dtype=float) / self.l0**order
-        if order == 0:
-            return np.where(x < 0.0, 0.0, np.where(x > 1.0, 1.0, val))
-        return np.where(inside, val, 0.0)
+        if np.any(inside):
+            xi = x[inside]
+            for k in range(n):
+                out[k][inside] = np.asarray(self.shape.dg(xi, k), dtype=float) / self.l0**k
+        return out.reshape((n,) + s.shape)
 
     def curvature(self, s) -> np.ndarray:
         """Signed curvature kappa = sigma g / R [1/m] (Eq. 2)."""
@@ -204,7 +215,7 @@ class Route:
     def curvature_derivs(self, s):
         """(kappa, dkappa/ds, d2kappa/ds2) [1/m, 1/m^2, 1/m^3] (Eqs. 2, 21)."""
         c = self.sigma / self.R
-        return c * self._g(s, 0), c * self._g(s, 1), c * self._g(s, 2)
+        return tuple(c * self._gtab(s, 3))
 
     def superelevation(self, s) -> np.ndarray:
         """h = H g [m] (Eq. 3)."""
@@ -212,7 +223,7 @@ class Route:
 
     def superelevation_derivs(self, s):
         """(h, i = dh/ds, di/ds, d2i/ds2) [m, -, 1/m, 1/m^2] (Eqs. 3, 4, 15, 20)."""
-        return tuple(self.H * self._g(s, k) for k in range(4))
+        return tuple(self.H * self._gtab(s, 4))
 
     def cant_derivs(self, s):
         """(phi, dphi/ds, d2phi/ds2): track-plane roll angle and its arc-length
@@ -234,9 +245,11 @@ class Route:
         s = np.asarray(s, dtype=float)
         fine = np.linspace(0.0, float(s.max()), max(2, int(np.ceil(s.max() / 0.05)) * n_sub + 1))
         k = self.curvature(fine)
-        psi = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(fine))])
-        x = np.concatenate([[0.0], np.cumsum(0.5 * (np.cos(psi[1:]) + np.cos(psi[:-1])) * np.diff(fine))])
-        y = np.concatenate([[0.0], np.cumsum(0.5 * (np.sin(psi[1:]) + np.sin(psi[:-1])) * np.diff(fine))])
+        dl = np.diff(fine)
+        psi = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * dl)])
+        c, sn = np.cos(psi), np.sin(psi)
+        x = np.concatenate([[0.0], np.cumsum(0.5 * (c[1:] + c[:-1]) * dl)])
+        y = np.concatenate([[0.0], np.cumsum(0.5 * (sn[1:] + sn[:-1]) * dl)])
         return np.stack([np.interp(s, fine, x), np.interp(s, fine, y), 0.5 * self.superelevation(s)], axis=1)
 
     # ------------------------------------------------------ frame kinematics
@@ -259,28 +272,17 @@ class Route:
         kappa, phi, dphi.
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        kap, kap1, _ = self.curvature_derivs(s)
-        phi, phi1, phi2 = self.cant_derivs(s)
-        h, i, i1, i2 = self.superelevation_derivs(s)
-        z1, z2, z3 = 0.5 * i, 0.5 * i1, 0.5 * i2
-        th = -np.arctan(z1)
-        th1 = -z2 / (1 + z1**2)
-        th2 = -z3 / (1 + z1**2) + 2 * z1 * z2**2 / (1 + z1**2) ** 2
-        sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(th), np.cos(th)
-        # omega per unit s_dot, and its s-derivative
-        wx = phi1 - kap * st
-        wy = th1 * cp + kap * ct * sp
-        wz = -th1 * sp + kap * ct * cp
-        dwx = phi2 - kap1 * st - kap * ct * th1
-        dwy = th2 * cp - th1 * sp * phi1 + kap1 * ct * sp - kap * st * th1 * sp + kap * ct * cp * phi1
-        dwz = -th2 * sp - th1 * cp * phi1 + kap1 * ct * cp - kap * st * th1 * cp - kap * ct * sp * phi1
-        w = np.stack([wx, wy, wz], axis=1)
-        dw = np.stack([dwx, dwy, dwz], axis=1)
-        omega = v * w
-        eps = v * v * dw + a * w
-        a0 = np.stack([np.full_like(s, a), v * omega[:, 2], -v * omega[:, 1]], axis=1)
-        grav = GRAVITY * np.stack([st, -ct * sp, -ct * cp], axis=1)
-        return {"omega": omega, "eps": eps, "a0": a0, "grav": grav, "kappa": kap, "phi": phi, "dphi": phi1}
+        data = self._frame_columns(s, v, a)
+        return {"omega": data[:, COL_WX:COL_WZ + 1], "eps": data[:, COL_EX:COL_EZ + 1],
+                "a0": data[:, COL_A0X:COL_A0Z + 1], "grav": data[:, COL_GX:COL_GZ + 1], "kappa": data[:, COL_KAPPA],
+                "phi": data[:, COL_PHI], "dphi": data[:, COL_DPHI]}
+
+    def _frame_columns(self, s, v: float, a: float) -> np.ndarray:
+        """The FrameTable columns COL_* of `frame_kinematics` at the points s, (len(s), NCOL)."""
+        gt = self._gtab(s, 4)
+        data = np.empty((s.shape[0], NCOL))
+        _frame_kernel(gt, self.sigma / self.R, self.H, self.s_rail, self.sigma, float(v), float(a), data)
+        return data
 
     def frame_table(self, v: float, a: float = 0.0, ds: float = 0.01, s_max: float | None = None,
                     s_min: float = -20.0) -> FrameTable:
@@ -292,15 +294,7 @@ class Route:
         s_max = self.length + 20.0 if s_max is None else s_max
         n = int(np.ceil((s_max - s_min) / ds)) + 1
         s = s_min + ds * np.arange(n)
-        k = self.frame_kinematics(s, v, a)
-        data = np.empty((n, NCOL))
-        data[:, COL_A0X:COL_A0Z + 1] = k["a0"]
-        data[:, COL_WX:COL_WZ + 1] = k["omega"]
-        data[:, COL_EX:COL_EZ + 1] = k["eps"]
-        data[:, COL_GX:COL_GZ + 1] = k["grav"]
-        data[:, COL_KAPPA] = k["kappa"]
-        data[:, COL_PHI] = k["phi"]
-        data[:, COL_DPHI] = k["dphi"]
+        data = self._frame_columns(s, v, a)
         return FrameTable(float(s_min), float(ds), np.ascontiguousarray(data), float(v))
 
     def kinks(self, rtol: float = 1e-6) -> list[Kink]:
@@ -310,20 +304,19 @@ class Route:
         exceeds rtol times the largest ramp-induced roll rate per unit speed,
         H max|g'| / (l0 s_rail) ~ H / (l0 s_rail)."""
         tol = rtol * self.H / (self.l0 * self.s_rail) if self.H > 0 else rtol / self.R
+        eps = 1e-9 * max(1.0, self.l0)
+        pts = np.array([[s_k - eps, s_k + eps] for s_k in (self.tc_start, self.tc_end)]).ravel()
+        cols = self._frame_columns(pts, 1.0, 0.0)           # before / after each point, in one evaluation
+        i_ = self.H * self._gtab(pts, 2)[1]
+        phi_at = self.cant(np.array([self.tc_start, self.tc_end]))
         out = []
-        for s_k in (self.tc_start, self.tc_end):
-            eps = 1e-9 * max(1.0, self.l0)
-            before = self.frame_kinematics(np.array([s_k - eps]), 1.0)["omega"][0]
-            after = self.frame_kinematics(np.array([s_k + eps]), 1.0)["omega"][0]
-            _, p_b, _ = self.cant_derivs(np.array([s_k - eps]))
-            _, p_a, _ = self.cant_derivs(np.array([s_k + eps]))
-            dphi = float(p_a[0] - p_b[0])
-            _, i_b, _, _ = self.superelevation_derivs(np.array([s_k - eps]))
-            _, i_a, _, _ = self.superelevation_derivs(np.array([s_k + eps]))
-            dtheta = float(-np.arctan(0.5 * i_a[0]) + np.arctan(0.5 * i_b[0]))
-            if np.max(np.abs(after - before)) > tol:
-                out.append(Kink(float(s_k), dphi, tuple(float(t) for t in (after - before)), dtheta,
-                                float(self.cant(np.array([s_k]))[0])))
+        for m, s_k in enumerate((self.tc_start, self.tc_end)):
+            b, f = 2 * m, 2 * m + 1
+            jump = cols[f, COL_WX:COL_WZ + 1] - cols[b, COL_WX:COL_WZ + 1]
+            dphi = float(cols[f, COL_DPHI] - cols[b, COL_DPHI])
+            dtheta = float(-np.arctan(0.5 * i_[f]) + np.arctan(0.5 * i_[b]))
+            if np.max(np.abs(jump)) > tol:
+                out.append(Kink(float(s_k), dphi, tuple(float(t) for t in jump), dtheta, float(phi_at[m])))
         return out
 
     # ------------------------------------------------ the paper's Eqs. 9-22
@@ -375,6 +368,41 @@ class Route:
             return np.stack([xh, cp * yh + sp * zh, -sp * yh + cp * zh], axis=1)
 
         return {"omega_nat": nat_w, "eps_nat": nat_e, "omega_tp": to_tp(nat_w), "eps_tp": to_tp(nat_e)}
+
+
+@njit(cache=True, error_model="numpy")
+def _frame_kernel(gt, c_kap, H, s_rail, sigma, v, a, out):
+    """FrameTable columns COL_* of `Route.frame_kinematics` per point from the
+    g derivatives gt (4, n) [1/m^k]: curvature c_kap g, superelevation H g,
+    the exact cant phi = -sigma asin(h / s_rail) and pitch theta = -atan(h'/2)."""
+    for j in range(gt.shape[1]):
+        kap, kap1 = c_kap * gt[0, j], c_kap * gt[1, j]
+        h, h1, h2, h3 = H * gt[0, j], H * gt[1, j], H * gt[2, j], H * gt[3, j]
+        q = s_rail * s_rail - h * h
+        rq = math.sqrt(q)
+        phi = -sigma * math.asin(h / s_rail)
+        phi1 = -sigma * (h1 / rq)
+        phi2 = -sigma * (h2 / rq + h * h1 * h1 / q**1.5)
+        z1, z2, z3 = 0.5 * h1, 0.5 * h2, 0.5 * h3
+        th = -math.atan(z1)
+        th1 = -z2 / (1 + z1 * z1)
+        th2 = -z3 / (1 + z1 * z1) + 2 * z1 * z2 * z2 / (1 + z1 * z1) ** 2
+        sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(th), math.cos(th)
+        wx = phi1 - kap * st
+        wy = th1 * cp + kap * ct * sp
+        wz = -th1 * sp + kap * ct * cp
+        dwx = phi2 - kap1 * st - kap * ct * th1
+        dwy = th2 * cp - th1 * sp * phi1 + kap1 * ct * sp - kap * st * th1 * sp + kap * ct * cp * phi1
+        dwz = -th2 * sp - th1 * cp * phi1 + kap1 * ct * cp - kap * st * th1 * cp - kap * ct * sp * phi1
+        out[j, COL_WX], out[j, COL_WY], out[j, COL_WZ] = v * wx, v * wy, v * wz
+        out[j, COL_EX] = v * v * dwx + a * wx
+        out[j, COL_EY] = v * v * dwy + a * wy
+        out[j, COL_EZ] = v * v * dwz + a * wz
+        out[j, COL_A0X], out[j, COL_A0Y], out[j, COL_A0Z] = a, v * (v * wz), -v * (v * wy)
+        out[j, COL_GX], out[j, COL_GY], out[j, COL_GZ] = GRAVITY * st, GRAVITY * (-ct * sp), GRAVITY * (-ct * cp)
+        out[j, COL_KAPPA] = kap
+        out[j, COL_PHI] = phi
+        out[j, COL_DPHI] = phi1
 
 
 @dataclass(frozen=True)
@@ -440,20 +468,17 @@ def _frame_angles(route, s):
     """Heading psi, pitch theta, roll phi [rad] of the track-plane frame
     R(s) = Rz(psi) Ry(theta) Rx(phi) (this module's conventions) and the
     centre-line position (n, 3) [m] on the grid s."""
-    p = route.centre_line(s) if s.min() >= 0 else None
-    # centre_line integrates from 0; extend back linearly on the straight
-    if p is None:
-        pos = route.centre_line(np.maximum(s, 0.0))
-        pos[:, 0] = np.where(s < 0, s, pos[:, 0])
-        p = pos
-    kap = route.curvature(s)
+    p = route.centre_line(np.maximum(s, 0.0))
+    if s.min() < 0:           # centre_line integrates from 0; extend back linearly on the straight
+        p[:, 0] = np.where(s < 0, s, p[:, 0])
+    g0, g1 = route._gtab(s, 2)
+    kap = (route.sigma / route.R) * g0
     # heading psi: consistent with centre_line (trapezoid of kappa from 0)
     ds = np.diff(s)
     psi = np.concatenate([[0.0], np.cumsum(0.5 * (kap[1:] + kap[:-1]) * ds)])
     psi -= np.interp(0.0, s, psi) if s[0] < 0 else 0.0
-    h, i, _, _ = route.superelevation_derivs(s)
-    th = -np.arctan(0.5 * i)
-    phi = route.cant(s)
+    th = -np.arctan(0.5 * (route.H * g1))
+    phi = -route.sigma * np.arcsin(route.H * g0 / route.s_rail)
     return psi, th, phi, np.ascontiguousarray(p)
 
 
@@ -466,7 +491,7 @@ def _frame_rotations(route, s):
     return R, p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rotations(psi, th, phi, R):
     """R[j] = Rz(psi_j) Ry(theta_j) Rx(phi_j) (n, 3, 3)."""
     for j in range(psi.shape[0]):
@@ -482,7 +507,7 @@ def _rotations(psi, th, phi, R):
         R[j, 2, 0], R[j, 2, 1], R[j, 2, 2] = a20, a21 * cp + a22 * sp, -a21 * sp + a22 * cp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _geometry_kernel(R, pg, lo, ds, s0, n, a, out):
     """(D3) relative pose of the wheelset frames at s +- a in the body frame
     at s = s0 + j ds: d = Rb^T (p_w - p_b), R_bw = Rb^T Rw (row-major), with

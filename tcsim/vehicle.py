@@ -44,7 +44,7 @@ from numba import njit
 from .constants import GRAVITY
 from .contact import (F_A, F_B, F_DELTA, F_GAP, F_R, F_YW, NCF, NS, OUT_DZ, OUT_ROLL, contact_lookup,
                       slot_offset)
-from .creep import fastsim, kalker_coefficients_nb
+from .creep import FASTSIM_WORK_ROWS, fastsim_work, kalker_coefficients_nb
 from .hertz import contact_modulus, hertz_contact_nb
 from .state import (SPIN0, W_TORQUE, AUX_ADYN, AUX_AFELT, AUX_AFELT_BODY, AUX_W0, AUX_YDD, B_PITCH, B_ROLL, B_X, B_Y, B_YAW, B_Z, BODY,
                     NAUX, NQ, NW, NY, TRK0, TRK_STRIDE, TRK_Y, TRK_Z, W_ACTIVE, W_ETA, W_FX, W_FY, W_N, W_Q,
@@ -306,12 +306,12 @@ class ConeContactTable:
 
 
 # ------------------------------------------------------- right-hand side
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def approach(gap, cd, sd, sw, r, yw, dzc, dphi, cr, sr):
     """Normal elastic approach [m] (> 0: compressed) of a contact candidate
     (D8). The wheelset deviates from the table's rigid pose (roll phi_t,
@@ -333,7 +333,7 @@ def approach(gap, cd, sd, sw, r, yw, dzc, dphi, cr, sr):
 # numba keeps them in registers only inside one function; every index into
 # the state, the outputs, the tables and the work array goes through the
 # named layouts of tcsim.state, tcsim.track, tcsim.contact and this module.
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     """Right-hand side dy/dt of the 36 first-order equations (allocation free).
 
@@ -482,6 +482,7 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     cs = wk[WK_CS:WK_CS + 2 * NS * CSW]   # active contacts of one wheelset
     cc = wk[WK_CC:WK_CC + NCC]
     reuse = wk[WK_FLAG] > 0.5
+    fwk = np.empty((FASTSIM_WORK_ROWS, ny if creep_on and not reuse else 1))   # FASTSIM's strips, once per call
     ok = 0
     if reuse:
         # the contact forces depend on the wheelset and track states and t
@@ -598,7 +599,7 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
             Fy = 0.0
             Mz = 0.0
             if creep_on:
-                Fx, Fy, Mz = fastsim(xi, eta, spin, ae, be, N, mu, G, nu, nx, ny)   # (D13)
+                Fx, Fy, Mz = fastsim_work(xi, eta, spin, ae, be, N, mu, G, nu, nx, ny, fwk)   # (D13)
             FX = N * nxv + Fx * t1x + Fy * t2x
             FY = N * nyv + Fx * t1y + Fy * t2y
             FZ = N * nzv + Fx * t1z + Fy * t2z

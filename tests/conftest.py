@@ -24,3 +24,17 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip(f"reference data {SHARED} is absent (a user's fresh clone has no ../shared)")
     return SHARED
+
+
+def pytest_configure(config):
+    """Under pytest-xdist (`make test` runs two workers): compile the numba kernels and build the
+    contact-table cache once, here in the controller, before the workers start, so that they do not
+    compile the same kernels side by side (one full vehicle simulation of the parabola on route 1)."""
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    from pipeline.config import load_system, paper_route
+    from tcsim.curves import Parabola3
+    from tcsim.simulate import simulate
+
+    route, v = paper_route(1, shape=Parabola3())
+    simulate(route, load_system(), v=v)

@@ -16,10 +16,12 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from pipeline.all import run_batch
+from tcsim.curves import demand
 from pipeline.jobs import batch_root, experiment_jobs, job_stage, nested_plan
 from pipeline.report import best_frame
 from pipeline.schema import InitialCfg
@@ -132,9 +134,64 @@ def test_stored_best_results_nest():
     store = Store(root)
     if not all(store.is_done(j["id"], j["config_hash"]) for j in json.loads(man.read_text())["jobs"]):
         pytest.skip("results/best is not complete (make all)")
-    t = best_frame(root)
+    paper = REPO / "results" / "paper"
+    t = best_frame(root, paper if (paper / "optimum").exists() else None)
     assert len(t) == 16 and sorted(t["route"].unique()) == [f"route{i}" for i in range(1, 7)]
     _check_nesting(t)
+    assert t["converged"].all(), t.loc[~t["converged"], ["route", "idz"]].to_string()
+    if "best_le_paper" in t:    # the paper method's optimum of every cell is one of best's starts
+        ok = t["best_le_paper"] | (t["paper_residual"] >= 1e-9)   # (made feasible where it is off the demand)
+        assert ok.all(), t[["route", "idz", "qf", "paper_qf", "paper_residual"]].to_string()
+
+
+def test_polish_from_paper_starts_every_cell_from_the_paper_optimum(tmp_path):
+    """experiment.polish_from: after the paper batch, each cell of best also starts from the paper
+    method's stored optimum of the same problem (route 1 and route 2 are one problem), and its
+    best-known optimum is then no worse than the paper method's."""
+    common = [o for o in BEST if not o.startswith("experiment")] + [f"runtime.results_dir={tmp_path}"]
+    assert run_batch(["experiment=paper", "experiment.routes=[route1,route2]", *common], report=False) == 0
+    paper_root, _ = batch_root(["experiment=paper", *common])
+    rc, root = _run(tmp_path, "experiment.routes=[route1]")
+    assert rc == 0
+    by = {j.id: j for j in experiment_jobs(BEST + [f"runtime.results_dir={tmp_path}", "experiment.routes=[route1]"])[1]}
+    opt = read_table(root, "optimum").set_index("initial", append=False)
+    popt = read_table(paper_root, "optimum")
+    for idz in (1, 2):
+        job = by[f"optimise-route1-idz{idz}-from-paper"]
+        init = job.cfg["initial"]
+        assert init["sources"] == [f"optimise-route1-idz{idz}-y1", f"optimise-route2-idz{idz}-y2"]
+        assert init["source_results"] == [paper_root.name] * 2
+        assert job_stage(job, by) == 1                      # its sources are another batch's, done
+        cell = opt[opt["idz"] == idz]
+        pcell = popt[popt["idz"] == idz].sort_values("f_best")
+        q_paper = float(pcell["f_best"].iloc[0])
+        row = cell.loc["from-paper"]
+        # it started from the better of the two paper optima (its record names it), made feasible
+        assert row["start_job"] == f"{paper_root.name}/{pcell['job_id'].iloc[0]}"
+        assert float(row["start_f"]) == pytest.approx(q_paper, rel=REL)
+        dem = demand(6, idz)
+        it = read_table(root, "iterations")
+        x0 = it[(it["idz"] == idz) & (it["initial"] == "from-paper") & (it["index"] == 0)].iloc[0]
+        A0 = np.array([x0[f"A{p}"] for p in dem.powers])
+        assert np.max(np.abs(dem.residuals(A0))) < 1e-9           # the start meets the demand exactly
+        p0 = pcell.iloc[0]
+        A_paper = np.array([p0[f"A{p}"] for p in dem.powers])
+        if np.max(np.abs(dem.residuals(A_paper))) < 1e-9:         # a feasible paper optimum: the start itself
+            assert float(row["f_initial"]) == pytest.approx(q_paper, rel=REL)
+        assert float(cell["f_best"].min()) <= float(row["f_initial"])
+    # the nested IDZ 1 start takes the IDZ 2 from-paper job as one of its sources
+    assert "optimise-route1-idz2-from-paper" in by["optimise-route1-idz1-from-idz2"].cfg["initial"]["sources"]
+    t = best_frame(root, paper_root)
+    assert len(t) == 4                                  # routes 1 and 2 (computed on route 1), IDZ 1 and 2
+    feasible = t["paper_residual"] < 1e-9               # the penalty method may end off the constraints
+    assert t.loc[feasible, "best_le_paper"].all()
+    _check_nesting(t)
+
+
+def test_polish_from_without_paper_results_adds_no_start(tmp_path, capsys):
+    _, jobs = experiment_jobs(BEST + [f"runtime.results_dir={tmp_path}", "experiment.routes=[route1]"])
+    assert not [j.id for j in jobs if "from-paper" in j.id]
+    assert "no from-paper start" in capsys.readouterr().err
 
 
 def test_dependant_of_a_failed_source_is_failed_with_the_reason(tmp_path):

@@ -12,6 +12,11 @@ optimise: true
 baselines: [initial, parabola3]
 starts: [y1, y2]
 nested: true
+# one more start per cell: the paper method's stored optimum of the same optimisation problem
+# (results/paper, from both of its initial curves where routes 2/4/6 are routes 1/3/5), polished by
+# the same method, so a best-known optimum is never worse than the paper method's. Added where
+# results/paper holds those optima (make all runs paper first); a cell without them gets none.
+polish_from: [paper]
 # every job: COBYQA over the exact feasible set with its restart check (docs/optimise.md, "Default
 # method of best": fewest simulations on the real cells while converging); a job whose restart check
 # still gains >= 0.1 % goes on from its optimum (job.rounds: at most 3 optimisations in a row), each

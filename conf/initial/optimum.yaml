@@ -5,3 +5,4 @@ kind: optimum
 variant: ???            # from-<name>, e.g. from-idz3: the start's name in the job id and partition key
 sources: []             # job ids whose optima are candidates, e.g. [optimise-route3-idz3-y1, optimise-route3-idz3-y2]
 source_hashes: []       # their config hashes, one per source (the dependant's hash includes them)
+source_results: []      # per source its results folder under runtime.results_dir ([] or "": this job's own)
