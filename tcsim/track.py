@@ -468,15 +468,21 @@ def _frame_angles(route, s):
     """Heading psi, pitch theta, roll phi [rad] of the track-plane frame
     R(s) = Rz(psi) Ry(theta) Rx(phi) (this module's conventions) and the
     centre-line position (n, 3) [m] on the grid s."""
-    p = route.centre_line(np.maximum(s, 0.0))
-    if s.min() < 0:           # centre_line integrates from 0; extend back linearly on the straight
-        p[:, 0] = np.where(s < 0, s, p[:, 0])
     g0, g1 = route._gtab(s, 2)
     kap = (route.sigma / route.R) * g0
-    # heading psi: consistent with centre_line (trapezoid of kappa from 0)
+    # heading psi: trapezoid of kappa along the grid (0 on the straight before the TC)
     ds = np.diff(s)
     psi = np.concatenate([[0.0], np.cumsum(0.5 * (kap[1:] + kap[:-1]) * ds)])
     psi -= np.interp(0.0, s, psi) if s[0] < 0 else 0.0
+    # centre line: the point at the grid's start (centre_line; extended back linearly on the straight
+    # before s = 0), then the trapezoid of the heading along the grid, as centre_line integrates it
+    p = np.empty((s.shape[0], 3))
+    start = route.centre_line(np.array([max(float(s[0]), 0.0)]))[0]
+    c, sn = np.cos(psi), np.sin(psi)
+    p[0, 0], p[0, 1] = (start[0] + min(float(s[0]), 0.0)), start[1]
+    p[1:, 0] = p[0, 0] + np.cumsum(0.5 * (c[1:] + c[:-1]) * ds)
+    p[1:, 1] = p[0, 1] + np.cumsum(0.5 * (sn[1:] + sn[:-1]) * ds)
+    p[:, 2] = 0.5 * (route.H * g0)
     th = -np.arctan(0.5 * (route.H * g1))
     phi = -route.sigma * np.arcsin(route.H * g0 / route.s_rail)
     return psi, th, phi, np.ascontiguousarray(p)
