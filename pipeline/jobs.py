@@ -551,10 +551,11 @@ _NOTICES: set = set()
 
 
 def _polish_jobs(other: str, jobs: list, overrides: Sequence[str], common: list, exp) -> list:
-    """One more warm start per optimisation cell of `jobs` (experiment.polish_from): the stored
-    optima of experiment `other` (composed with the same overrides but the experiment's) for the same
+    """More warm starts per optimisation cell of `jobs` (experiment.polish_from): one from each stored
+    optimum of experiment `other` (composed with the same overrides but the experiment's) for the same
     IDZ and optimisation problem (`route_problem`), done in its results folder with the config hash it
-    composes today. A cell without any gets no such job, and a notice says so once."""
+    composes today (start from-<other>, or from-<other>-<its route> where several routes share the
+    problem, e.g. routes 1 and 2 of the paper). A cell without any gets none, and a notice says so once."""
     from .store import Store
 
     mine = [f"experiment={other}"] + [o for o in overrides if _key(o).split(".")[0].split("/")[0] != "experiment"]
@@ -570,10 +571,12 @@ def _polish_jobs(other: str, jobs: list, overrides: Sequence[str], common: list,
         if not src:
             missing.append(f"{rname} IDZ {idz}")
             continue
-        plans.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
-                      f"initial.variant=from-{other}", _list_override("initial.sources", [j.id for j in src]),
-                      _list_override("initial.source_hashes", [j.hash for j in src]),
-                      _list_override("initial.source_results", [root.name] * len(src))])
+        for j in src:   # one start per source: each optimum polished on its own (a made-feasible one may lose)
+            name = f"from-{other}" if len(src) == 1 else f"from-{other}-{j.keys['route']}"
+            plans.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
+                          f"initial.variant={name}", _list_override("initial.sources", [j.id]),
+                          _list_override("initial.source_hashes", [j.hash]),
+                          _list_override("initial.source_results", [root.name])])
     note = (f"experiment {exp.name}: no stored {other} optimum in {root} for {', '.join(missing)}; those cells get "
             f"no from-{other} start (run python -m pipeline.all experiment={other} first, as make all does)")
     if missing and note not in _NOTICES:

@@ -156,31 +156,29 @@ def test_polish_from_paper_starts_every_cell_from_the_paper_optimum(tmp_path):
     by = {j.id: j for j in experiment_jobs(BEST + [f"runtime.results_dir={tmp_path}", "experiment.routes=[route1]"])[1]}
     opt = read_table(root, "optimum").set_index("initial", append=False)
     popt = read_table(paper_root, "optimum")
+    it = read_table(root, "iterations")
     for idz in (1, 2):
-        job = by[f"optimise-route1-idz{idz}-from-paper"]
-        init = job.cfg["initial"]
-        assert init["sources"] == [f"optimise-route1-idz{idz}-y1", f"optimise-route2-idz{idz}-y2"]
-        assert init["source_results"] == [paper_root.name] * 2
-        assert job_stage(job, by) == 1                      # its sources are another batch's, done
         cell = opt[opt["idz"] == idz]
-        pcell = popt[popt["idz"] == idz].sort_values("f_best")
-        q_paper = float(pcell["f_best"].iloc[0])
-        row = cell.loc["from-paper"]
-        # it started from the better of the two paper optima (its record names it), made feasible
-        assert row["start_job"] == f"{paper_root.name}/{pcell['job_id'].iloc[0]}"
-        assert float(row["start_f"]) == pytest.approx(q_paper, rel=REL)
         dem = demand(6, idz)
-        it = read_table(root, "iterations")
-        x0 = it[(it["idz"] == idz) & (it["initial"] == "from-paper") & (it["index"] == 0)].iloc[0]
-        A0 = np.array([x0[f"A{p}"] for p in dem.powers])
-        assert np.max(np.abs(dem.residuals(A0))) < 1e-9           # the start meets the demand exactly
-        p0 = pcell.iloc[0]
-        A_paper = np.array([p0[f"A{p}"] for p in dem.powers])
-        if np.max(np.abs(dem.residuals(A_paper))) < 1e-9:         # a feasible paper optimum: the start itself
-            assert float(row["f_initial"]) == pytest.approx(q_paper, rel=REL)
-        assert float(cell["f_best"].min()) <= float(row["f_initial"])
+        for src_route, start in (("route1", "y1"), ("route2", "y2")):   # routes 1 and 2: one problem
+            job = by[f"optimise-route1-idz{idz}-from-paper-{src_route}"]
+            init = job.cfg["initial"]
+            assert init["sources"] == [f"optimise-{src_route}-idz{idz}-{start}"]
+            assert init["source_results"] == [paper_root.name]
+            assert job_stage(job, by) == 1                  # its source is another batch's, done
+            p0 = popt[(popt["route"] == src_route) & (popt["idz"] == idz)].iloc[0]
+            row = cell.loc[f"from-paper-{src_route}"]
+            assert row["start_job"] == f"{paper_root.name}/optimise-{src_route}-idz{idz}-{start}"
+            assert float(row["start_f"]) == pytest.approx(float(p0["f_best"]), rel=REL)
+            x0 = it[(it["idz"] == idz) & (it["initial"] == f"from-paper-{src_route}") & (it["index"] == 0)].iloc[0]
+            A0 = np.array([x0[f"A{p}"] for p in dem.powers])
+            assert np.max(np.abs(dem.residuals(A0))) < 1e-9       # the start meets the demand exactly
+            A_paper = np.array([p0[f"A{p}"] for p in dem.powers])
+            if np.max(np.abs(dem.residuals(A_paper))) < 1e-9:     # a feasible paper optimum: the start itself
+                assert float(row["f_initial"]) == pytest.approx(float(p0["f_best"]), rel=REL)
+            assert float(row["f_best"]) <= float(row["f_initial"])
     # the nested IDZ 1 start takes the IDZ 2 from-paper job as one of its sources
-    assert "optimise-route1-idz2-from-paper" in by["optimise-route1-idz1-from-idz2"].cfg["initial"]["sources"]
+    assert "optimise-route1-idz2-from-paper-route2" in by["optimise-route1-idz1-from-idz2"].cfg["initial"]["sources"]
     t = best_frame(root, paper_root)
     assert len(t) == 4                                  # routes 1 and 2 (computed on route 1), IDZ 1 and 2
     feasible = t["paper_residual"] < 1e-9               # the penalty method may end off the constraints

@@ -12,9 +12,10 @@ optimise: true
 baselines: [initial, parabola3]
 starts: [y1, y2]
 nested: true
-# one more start per cell: the paper method's stored optimum of the same optimisation problem
-# (results/paper, from both of its initial curves where routes 2/4/6 are routes 1/3/5), polished by
-# the same method, so a best-known optimum is never worse than the paper method's. Added where
+# more starts per cell: each stored paper-method optimum of the same optimisation problem
+# (results/paper; two per cell, as routes 2/4/6 are routes 1/3/5 from the other initial curve), made
+# feasible where the penalty method ended off the demand and polished by the same method, so a
+# best-known optimum is no worse than a paper-method optimum that meets the demand. Added where
 # results/paper holds those optima (make all runs paper first); a cell without them gets none.
 polish_from: [paper]
 # every job: COBYQA over the exact feasible set with its restart check (docs/optimise.md, "Default
