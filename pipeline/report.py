@@ -769,6 +769,10 @@ def _twin_routes(best_routes: dict) -> dict:
     return out
 
 
+#: relative difference of two QF values taken as rounding (a start made exactly feasible, A0 + N p)
+SAME_REL = 1e-8
+
+
 def _residual(row, columns) -> float:
     """Largest |constraint residual| of a stored optimum under its own demand (normalisation, end
     conditions): 0 to rounding for the methods over the exact feasible set, up to ~1e-3 for the paper's
@@ -845,7 +849,8 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
             if not paper.empty:
                 pc = paper[(paper["route"] == name) & (paper["idz"] == idz)]
                 row["paper_qf"] = float(pc["f_best"].iloc[0]) if len(pc) else math.nan
-                row["best_le_paper"] = bool(row["qf"] <= row["paper_qf"]) if len(pc) else None
+                # no worse, to the rounding of making a start exactly feasible (A' = A0 + N p: 1e-8 relative)
+                row["best_le_paper"] = bool(row["qf"] <= row["paper_qf"] * (1 + SAME_REL)) if len(pc) else None
                 row["paper_residual"] = _residual(pc.iloc[0], paper.columns) if len(pc) else math.nan
             rows.append(row)
     t = pd.DataFrame(rows)
