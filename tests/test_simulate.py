@@ -320,3 +320,27 @@ def test_every_plausible_vehicle_and_track_runs(key, value):
     r = simulate(route, system, v=v, outputs="qf")
     assert r.status == "ok", f"{key}={value}: {r.reason}"
     assert 0.0 < r.qf["QF1d"] < 1.0
+
+
+def test_paired_jacobian_equals_the_column_by_column_differences():
+    """tcsim.integrator.fd_jacobian differences the two wheelset sides' columns in pairs: it must
+    equal forward differences of one column at a time through Prepared.rhs (an independent
+    computation) along a curving trajectory, to the differences' rounding."""
+    from pipeline.config import load_system, paper_route
+    from tcsim.state import NQ, NY
+
+    system = load_system()
+    route, v = paper_route(5)
+    res = tcsim.simulate(route, system, v=v)
+    prep = system.prepare(route, v, s_start=float(res.s[0]))
+    for idx in (len(res.t) // 3, 2 * len(res.t) // 3):
+        t, y = float(res.t[idx]), res["state"][idx]
+        J = prep.jacobian(t, y)
+        f0 = prep.rhs(t, y)[0][NQ:]
+        ref = np.zeros((NQ, NY))
+        for j in range(NY):
+            yp = y.copy()
+            yp[j] += 1e-7 if j < NQ else 1e-5
+            ref[:, j] = (prep.rhs(t, yp)[0][NQ:] - f0) / (yp[j] - y[j])
+        scale = np.maximum(np.max(np.abs(ref), axis=0), 1.0)
+        assert np.max(np.abs(J - ref) / scale) < 1e-6

@@ -203,3 +203,36 @@ def test_route_spec_refuses_bad_geometry(field, value, words):
     spec = route_spec(3)
     with pytest.raises(ValueError, match=words):
         dc.replace(spec, **{field: value})
+
+
+def test_geometry_table_centre_line_matches_the_fine_integration():
+    """geometry_table integrates the centre line along its own grid: the wheelset frames' offsets
+    must equal those built from Route.centre_line (a finer, independent integration from s = 0)
+    within 1e-7 m, also for a grid that starts inside the transition (heading and positions from
+    the same integral)."""
+    from tcsim.track import GEO_D, GEO_R, GEO_STRIDE, _frame_rotations, geometry_table
+
+    spec = route_spec(3)
+    route = spec.route(standard_curve(8, "y1"))
+    a, ds = 3.0, 0.02
+    for s0 in (40.0, 120.0):
+        n = 2000
+        g = geometry_table(route, s0, ds, n, a)
+        s = s0 + ds * np.arange(n)
+        full = ds * np.arange(int(round((s[-1] + a) / ds)) + 1)     # the frame from s = 0: the true heading
+        R, _ = _frame_rotations(route, full)
+        Rb = R[np.rint(s / ds).astype(int)]
+        pb, pw = route.centre_line(s), route.centre_line(s + a)
+        d = np.einsum("nji,nj->ni", Rb, pw - pb)          # leading wheelset's frame origin, body axes
+        assert np.max(np.abs(g[:, GEO_D:GEO_D + 3] - d)) < 1e-7
+        assert np.all(np.isfinite(g[:, GEO_STRIDE + GEO_R:GEO_STRIDE + GEO_R + 9]))
+
+
+def test_tables_do_not_depend_on_the_rounding_of_l0():
+    """A table node on the TC end takes the transition's one-sided value however l0 was rounded:
+    l0 and l0 one ulp lower give the same frame table (the kinked parabola, whose slope jumps there)."""
+    r1 = Route(Parabola3(), 128.0, 900.0, 0.12)
+    r2 = Route(Parabola3(), float(np.nextafter(128.0, 0.0)), 900.0, 0.12)
+    t1 = r1.frame_table(30.0, ds=0.02, s_min=40.0, s_max=200.0).data
+    t2 = r2.frame_table(30.0, ds=0.02, s_min=40.0, s_max=200.0).data
+    assert np.max(np.abs(t1 - t2)) <= 1e-12 * np.max(np.abs(t1))
