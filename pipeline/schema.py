@@ -174,9 +174,9 @@ class ExperimentCfg:
     quick=true adds to every job (a small evaluation limit); job_overrides:
     job id -> extra overrides of that job only; starts / nested: the start
     curves of every cell and the nested warm starts (pipeline.jobs);
-    polish_from: other experiments (e.g. paper) whose stored optimum of the
-    same optimisation problem starts one more job per cell (initial
-    from-<experiment>), where that batch has stored it.
+    polish_from: other experiments (e.g. paper) whose stored optima of the
+    same optimisation problem each start one more job of the cell (initial
+    from-<experiment>[-<route>]), where that batch has stored them.
     """
 
     name: str
