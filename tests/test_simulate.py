@@ -327,11 +327,12 @@ def test_paired_jacobian_equals_the_column_by_column_differences():
     equal forward differences of one column at a time through Prepared.rhs (an independent
     computation) along a curving trajectory, to the differences' rounding."""
     from pipeline.config import load_system, paper_route
+    from tcsim.simulate import simulate
     from tcsim.state import NQ, NY
 
     system = load_system()
     route, v = paper_route(5)
-    res = tcsim.simulate(route, system, v=v)
+    res = simulate(route, system, v=v)
     prep = system.prepare(route, v, s_start=float(res.s[0]))
     for idx in (len(res.t) // 3, 2 * len(res.t) // 3):
         t, y = float(res.t[idx]), res["state"][idx]

@@ -210,18 +210,27 @@ def test_geometry_table_centre_line_matches_the_fine_integration():
     must equal those built from Route.centre_line (a finer, independent integration from s = 0)
     within 1e-7 m, also for a grid that starts inside the transition (heading and positions from
     the same integral)."""
-    from tcsim.track import GEO_D, GEO_R, GEO_STRIDE, _frame_rotations, geometry_table
+    from tcsim.track import GEO_D, GEO_R, GEO_STRIDE, geometry_table
 
     spec = route_spec(3)
     route = spec.route(standard_curve(8, "y1"))
     a, ds = 3.0, 0.02
+    fine = np.linspace(0.0, 400.0, 160001)                 # heading psi = int kappa ds from s = 0
+    k = route.curvature(fine)
+    psi_f = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(fine))])
     for s0 in (40.0, 120.0):
         n = 2000
         g = geometry_table(route, s0, ds, n, a)
         s = s0 + ds * np.arange(n)
-        full = ds * np.arange(int(round((s[-1] + a) / ds)) + 1)     # the frame from s = 0: the true heading
-        R, _ = _frame_rotations(route, full)
-        Rb = R[np.rint(s / ds).astype(int)]
+        psi = np.interp(s, fine, psi_f)
+        th = -np.arctan(0.5 * route.superelevation_derivs(s)[1])
+        phi = route.cant(s)
+        cz, sz, cy, sy, cx, sx = np.cos(psi), np.sin(psi), np.cos(th), np.sin(th), np.cos(phi), np.sin(phi)
+        one, zero = np.ones_like(s), np.zeros_like(s)
+        Rz = np.stack([np.stack([cz, -sz, zero], -1), np.stack([sz, cz, zero], -1), np.stack([zero, zero, one], -1)], 1)
+        Ry = np.stack([np.stack([cy, zero, sy], -1), np.stack([zero, one, zero], -1), np.stack([-sy, zero, cy], -1)], 1)
+        Rx = np.stack([np.stack([one, zero, zero], -1), np.stack([zero, cx, -sx], -1), np.stack([zero, sx, cx], -1)], 1)
+        Rb = Rz @ Ry @ Rx                                  # the body frame R(s) = Rz(psi) Ry(theta) Rx(phi)
         pb, pw = route.centre_line(s), route.centre_line(s + a)
         d = np.einsum("nji,nj->ni", Rb, pw - pb)          # leading wheelset's frame origin, body axes
         assert np.max(np.abs(g[:, GEO_D:GEO_D + 3] - d)) < 1e-7
