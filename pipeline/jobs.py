@@ -485,12 +485,17 @@ def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tu
     With experiment.starts, each optimisation runs once per start curve
     (initial=y1, initial=y2, ...); with experiment.nested, each IDZ of
     route.idz_runs that has a tighter IDZ k in idz_runs also starts from the
-    best optimum of the cell (route, k) (`nested_plan`): initial=optimum
-    with the source job ids and their config hashes, so a dependant's hash
-    changes with its sources'. With experiment.polish_from (and `polish`),
-    each cell also starts from the other experiment's stored optimum of the
-    same problem (`_polish_jobs`). Sources come before their dependants in
-    the returned list.
+    optimum of the cell (route, k) (`nested_plan`): initial=optimum with the
+    source job ids and their config hashes, so a dependant's hash changes
+    with its sources'. With experiment.polish_from (and `polish`), the other
+    experiment's stored optima of the same problem (`_stored_sources`) are
+    more starts of the cell. With experiment.polish_best, the starts search
+    coarsely (experiment.start_overrides after experiment.overrides) and
+    each cell ends with one job from the best of its starts (initial
+    from-best; the stored optima of polish_from among its sources); the
+    cell's optimum is that job's, and the next looser cell's nested start
+    is taken from it. Sources come before their dependants in the returned
+    list.
     """
     overrides = list(overrides)
     clash = [o for o in overrides if _key(o) in _JOB_KEYS or _key(o).split(".")[0] == "initial"]
@@ -501,9 +506,12 @@ def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tu
     (base,) = _compose_many([overrides])
     jc = validate(base)
     exp = jc.experiment
-    extra = list(exp.overrides) + (list(exp.quick_overrides) if jc.quick else [])
-    route_cfgs = _compose_many([extra + overrides + [f"route={r}"] for r in exp.routes])
-    plan, nested = [], []
+    quick = list(exp.quick_overrides) if jc.quick else []
+    common = list(exp.overrides) + quick + overrides
+    # the starts of a cell that ends with a polish job search coarsely (experiment.start_overrides)
+    starts_common = list(exp.overrides) + (list(exp.start_overrides) if exp.polish_best else []) + quick + overrides
+    route_cfgs = _compose_many([common + [f"route={r}"] for r in exp.routes])
+    plan, sims, levels = [], [], {}
     for rname, rc in zip(exp.routes, route_cfgs):
         idz_runs = list(rc["route"]["idz_runs"])
         if exp.optimise:
@@ -511,29 +519,52 @@ def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tu
                 for st in exp.starts or [None]:
                     plan.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise"]
                                 + ([f"initial={st}"] if st else []))
-            if exp.nested:
-                nested += [(rname, idz, k) for idz, k in nested_plan(idz_runs)]
+            if exp.starts:   # tightest first: level 0 has no tighter cell, level i starts from level i - 1
+                for lev, idz in enumerate(sorted(set(int(i) for i in idz_runs), reverse=True)):
+                    levels.setdefault(lev, []).append((rname, idz))
         for curve in exp.baselines:
-            plan.append([f"route={rname}", "job.task=simulate", f"job.curve={curve}"])
-    jobs = _compose_jobs(plan, extra + overrides, exp)
+            sims.append([f"route={rname}", "job.task=simulate", f"job.curve={curve}"])
+    jobs = _compose_jobs(plan, starts_common, exp) + _compose_jobs(sims, common, exp)
+    stored = {}
     for other in exp.polish_from if polish else ():
-        jobs += _polish_jobs(other, jobs, overrides, extra + overrides, exp)
-    while nested:   # dependants whose sources are all composed, a level at a time (IDZ 2 before IDZ 1)
-        ready = _ready(nested, jobs)
-        nested = [n for n in nested if n not in ready]
-        if not ready:  # pragma: no cover -- nested_plan only names tighter cells of the same route
-            raise ValueError(f"experiment.nested: no source for {nested}")
-        plans = []
-        for rname, idz, k in ready:
-            src = _cell_jobs(jobs, rname, k)
-            plans.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
-                          f"initial.variant=from-idz{k}", _list_override("initial.sources", [j.id for j in src]),
-                          _list_override("initial.source_hashes", [j.hash for j in src])])
-        jobs += _compose_jobs(plans, extra + overrides, exp)
+        srcs = _stored_sources(other, jobs, overrides, exp)
+        if exp.polish_best:     # one more source of each cell's polish job
+            for cell, lst in srcs.items():
+                stored.setdefault(cell, []).extend(lst)
+        else:                   # one more start of the cell per stored optimum
+            jobs += _compose_jobs([_start_plan(r, idz, name, [s]) for (r, idz), lst in srcs.items()
+                                   for name, s in lst], common, exp)
+    for lev in sorted(levels):
+        if exp.nested and lev > 0:
+            plans = []
+            for rname, idz in levels[lev]:
+                k = next(i for r, i in levels[lev - 1] if r == rname)
+                src = [j for j in _cell_jobs(jobs, rname, k)
+                       if not exp.polish_best or j.cfg["initial"]["variant"] == POLISH]
+                plans.append(_start_plan(rname, idz, f"from-idz{k}", [(j.id, j.hash, "") for j in src]))
+            jobs += _compose_jobs(plans, starts_common, exp)
+        if exp.polish_best:
+            plans = [_start_plan(rname, idz, POLISH, [(j.id, j.hash, "") for j in _cell_jobs(jobs, rname, idz)]
+                                 + [s for _, s in stored.get((rname, idz), [])]) for rname, idz in levels[lev]]
+            jobs += _compose_jobs(plans, common, exp)
     unknown = sorted(set(exp.job_overrides) - {j.id for j in jobs} - {j.base_id for j in jobs})
     if unknown:
         raise ValueError(f"experiment.job_overrides names no job: {unknown}; jobs are {[j.id for j in jobs]}")
     return base, jobs
+
+
+#: initial.variant of the job that ends a cell with experiment.polish_best: the cell's best start, polished
+POLISH = "from-best"
+
+
+def _start_plan(rname: str, idz: int, variant: str, sources: Sequence[tuple]) -> list[str]:
+    """Overrides of an optimisation job of cell (rname, idz) that starts from the best stored optimum
+    of `sources`, (job id, config hash, results folder or "" for the batch's own)."""
+    ids, hashes, folders = zip(*sources)
+    return [f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
+            f"initial.variant={variant}", _list_override("initial.sources", ids),
+            _list_override("initial.source_hashes", hashes)] \
+        + ([_list_override("initial.source_results", folders)] if any(folders) else [])
 
 
 #: route keys that make an optimisation problem (the initial curve and the name do not)
@@ -550,12 +581,13 @@ def route_problem(route: dict) -> str:
 _NOTICES: set = set()
 
 
-def _polish_jobs(other: str, jobs: list, overrides: Sequence[str], common: list, exp) -> list:
-    """More warm starts per optimisation cell of `jobs` (experiment.polish_from): one from each stored
-    optimum of experiment `other` (composed with the same overrides but the experiment's) for the same
-    IDZ and optimisation problem (`route_problem`), done in its results folder with the config hash it
-    composes today (start from-<other>, or from-<other>-<its route> where several routes share the
-    problem, e.g. routes 1 and 2 of the paper). A cell without any gets none, and a notice says so once."""
+def _stored_sources(other: str, jobs: list, overrides: Sequence[str], exp) -> dict:
+    """{(route option, idz): [(start name, (job id, config hash, folder))]}: the stored optima of
+    experiment `other` (composed with the same overrides but the experiment's) for each optimisation
+    cell of `jobs` with the same IDZ and optimisation problem (`route_problem`), done in its results
+    folder with the config hash it composes today (experiment.polish_from). A start is named
+    from-<other>, or from-<other>-<its route> where several routes share the problem (routes 1 and 2 of
+    the paper). A cell without any gets none, and a notice says so once."""
     from .store import Store
 
     mine = [f"experiment={other}"] + [o for o in overrides if _key(o).split(".")[0].split("/")[0] != "experiment"]
@@ -564,27 +596,23 @@ def _polish_jobs(other: str, jobs: list, overrides: Sequence[str], common: list,
     store = Store(root)
     done = [j for j in composed[1] if j.task == "optimise" and store.is_done(j.id, j.hash)]
     cells = sorted({(_plan_route(j), j.keys["idz"]) for j in jobs if j.task == "optimise"})
-    plans, missing = [], []
+    out, missing = {}, []
     for rname, idz in cells:
         prob = route_problem(next(j for j in jobs if j.task == "optimise" and _plan_route(j) == rname).cfg["route"])
         src = [j for j in done if j.keys["idz"] == idz and route_problem(j.cfg["route"]) == prob]
         if not src:
             missing.append(f"{rname} IDZ {idz}")
             continue
-        for j in src:   # one start per source: each optimum polished on its own (a made-feasible one may lose)
-            name = f"from-{other}" if len(src) == 1 else f"from-{other}-{j.keys['route']}"
-            plans.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise", "initial=optimum",
-                          f"initial.variant={name}", _list_override("initial.sources", [j.id]),
-                          _list_override("initial.source_hashes", [j.hash]),
-                          _list_override("initial.source_results", [root.name])])
+        out[(rname, idz)] = [(f"from-{other}" if len(src) == 1 else f"from-{other}-{j.keys['route']}",
+                              (j.id, j.hash, root.name)) for j in src]
     note = (f"experiment {exp.name}: no stored {other} optimum in {root} for {', '.join(missing)}; those cells get "
-            f"no from-{other} start (run python -m pipeline.all experiment={other} first, as make all does)")
+            f"no start from {other} (run python -m pipeline.all experiment={other} first, as make all does)")
     if missing and note not in _NOTICES:
         _NOTICES.add(note)
         import sys
 
         print(note, file=sys.stderr)
-    return _compose_jobs(plans, common, exp)
+    return out
 
 
 def nested_plan(idz_runs: Sequence[int]) -> list[tuple[int, int]]:
@@ -606,14 +634,6 @@ def job_stage(job: Job, by_id: dict) -> int:
     folders = list(init.get("source_results") or []) or [""] * len(init["sources"])
     return 1 + max((job_stage(by_id[s], by_id) if s in by_id and not f else 0)   # another folder's: done
                    for s, f in zip(init["sources"], folders))
-
-
-def _ready(nested, jobs):
-    """The (route option, idz, k) of `nested` whose source cell (route, k) is complete: composed, and
-    none of its own warm starts still pending."""
-    have = {(_plan_route(j), j.keys["idz"]) for j in jobs if j.task == "optimise"}
-    pending = {(r, idz) for r, idz, _ in nested}
-    return [n for n in nested if (n[0], n[2]) in have and (n[0], n[2]) not in pending]
 
 
 def _plan_route(job: Job) -> str:

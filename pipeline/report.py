@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .jobs import route_problem
+from .jobs import POLISH, route_problem
 from .store import coeffs_of, manifest, read_table
 
 __all__ = ["make_report", "table4_frame", "ranking_frame", "best_frame", "best_section", "best_root_of", "main"]
@@ -785,23 +785,75 @@ def _residual(row, columns) -> float:
     return float(np.max(np.abs(dem.residuals(A))))
 
 
+def _job_sims(r) -> int:
+    """Simulations of one stored optimisation: its evaluations and those of ranking its made-feasible
+    sources (start_evaluations)."""
+    extra = r.get("start_evaluations", 0)
+    return int(r["n_evaluations"]) + (0 if extra is None or pd.isna(extra) else int(extra))
+
+
+def _cell_winner(g: pd.DataFrame):
+    """The optimum of a cell: lowest f_best over its stored jobs; on a tie the polish job (it started from
+    the best of the others), then the first start name."""
+    polish = (g["initial"] != POLISH).astype(int)
+    return g.assign(_p=polish).sort_values(["f_best", "_p", "initial"], kind="stable").iloc[0]
+
+
+def _winning_start(w, g: pd.DataFrame) -> tuple[str, str, int]:
+    """(start name, source job, simulations) of a cell's optimum `w`: for the polish job, the start it
+    polished (its source job's own start name, or from-<folder> for another folder's optimum) and the
+    simulations of both; otherwise the job's own start and simulations."""
+    sj = w.get("start_job", "")
+    sj = sj if isinstance(sj, str) else ""
+    if w["initial"] != POLISH or not sj:
+        return str(w["initial"]), sj, _job_sims(w)
+    if "/" in sj:
+        return f"from-{sj.split('/', 1)[0]}", sj, _job_sims(w)
+    src = g[g["job_id"] == sj] if "job_id" in g.columns else g.iloc[:0]
+    if not len(src):
+        return POLISH, sj, _job_sims(w)
+    return str(src["initial"].iloc[0]), sj, _job_sims(w) + _job_sims(src.iloc[0])
+
+
+def _paper_columns(qf: float, pc: pd.DataFrame, columns, w) -> dict:
+    """paper_qf (the paper method's optimum of the cell), paper_residual (its largest constraint residual:
+    the penalty method may end off the demand), paper_feasible_qf (the QF of that optimum made feasible,
+    where the cell's polish job simulated it as a source) and best_le_paper: qf no worse than the paper
+    optimum where it meets the demand (residual < 1e-9), else than it made feasible (a point off the
+    demand is outside the cell's feasible set), to the rounding of making a start exactly feasible."""
+    if not len(pc):
+        return {"paper_qf": math.nan, "best_le_paper": None, "paper_residual": math.nan,
+                "paper_feasible_qf": math.nan}
+    p = pc.iloc[0]
+    out = {"paper_qf": float(p["f_best"]), "paper_residual": _residual(p, columns), "paper_feasible_qf": math.nan}
+    cands = w.get("start_candidates", None)
+    if isinstance(cands, str) and "job_id" in pc.columns:
+        for c in json.loads(cands):
+            if c["made_feasible"] and c["source"].endswith("/" + str(p["job_id"])):
+                out["paper_feasible_qf"] = float(c["f"])
+    ref = out["paper_qf"] if out["paper_residual"] < 1e-9 or math.isnan(out["paper_feasible_qf"]) \
+        else out["paper_feasible_qf"]
+    out["best_le_paper"] = bool(qf <= ref * (1 + SAME_REL))
+    return out
+
+
 def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> pd.DataFrame:
     """The best-known optimum per route x IDZ cell of a `best` folder (issue 12): the stored optimum
-    of lowest f_best over the cell's starts (y1, y2 and the warm start from the tighter IDZ's optimum).
+    of lowest f_best over the cell's jobs (its starts y1, y2, the warm start from the tighter IDZ's
+    optimum and, with experiment.polish_best, the polish job from the best of them, which wins a tie).
 
     A paper route whose optimisation problem (route, vehicle, model) is that of a computed route gets
     that route's cells (routes 2, 4, 6 are routes 1, 3, 5 with another initial curve, and best starts
     from both): column computed_on. Columns: route, computed_on, degree, idz; qf (its QF [m/s^2]);
     pct_initial (100 qf / QF of the route's own initial curve, Table 1: the f_initial of the cell's
     job started from it), pct_parabola (100 qf / QF of the 3rd-degree parabola on the route, its
-    baseline simulation); method; start (the winning job's start: y1 | y2 | from-idz<k> | from-paper) and start_job
-    (a warm start's source job); simulations (of the winning job) and cell_simulations (all jobs of
-    the cell); converged (own stopping test and restart check); own_test, own_tol, own_value;
-    restart_gain (the restart check's relative improvement); starts (stored jobs of the cell); nested
-    (qf <= the next tighter IDZ's on the route; True where there is none); A_prime; and with
-    `paper_root` (a paper-method folder) paper_qf (the paper method's optimum of the cell, from the
-    route's initial curve), best_le_paper and paper_residual (the largest constraint residual of that
-    optimum: the penalty method may end off the demand, and best starts from it made feasible)."""
+    baseline simulation); method; start (the start that led to it: y1 | y2 | from-idz<k> |
+    from-paper; for the polish job, the start it polished) and start_job (that start's source job);
+    simulations (along that path: the polish job and the start it polished) and cell_simulations (all
+    jobs of the cell, their sources' ranking included); converged (own stopping test and restart
+    check); own_test, own_tol, own_value; restart_gain (the restart check's relative improvement);
+    starts (stored jobs of the cell); nested (qf <= the next tighter IDZ's on the route; True where
+    there is none); A_prime; and with `paper_root` (a paper-method folder) `_paper_columns`."""
     best_root = Path(best_root)
     opt = read_table(best_root, "optimum")
     if opt.empty:
@@ -829,18 +881,18 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
     for name in order:
         on = twins[name]
         for idz, g in opt[opt["route"] == on].groupby("idz", sort=True):
-            w = g.sort_values(["f_best", "initial"], kind="stable").iloc[0]
+            w = _cell_winner(g)
             own = g[g["initial"] == specs[name].get("initial")]
             q_ini = float(own["f_initial"].iloc[0]) if len(own) else math.nan
             par = base[(base["route"] == on) & (base["curve"] == "parabola3")] if not base.empty else base
             q_par = float(par[f"qf_{qf_name}"].iloc[0]) if len(par) and f"qf_{qf_name}" in par else math.nan
-            sj = w.get("start_job", "")
+            start, sj, path_sims = _winning_start(w, g)
             row = {"route": name, "computed_on": on, "degree": int(w["degree"]), "idz": int(idz),
                    "qf": float(w["f_best"]),
                    "pct_initial": 100.0 * float(w["f_best"]) / q_ini if q_ini > 0 else math.nan,
                    "pct_parabola": 100.0 * float(w["f_best"]) / q_par if q_par > 0 else math.nan,
-                   "method": w["method"], "start": w["initial"], "start_job": sj if isinstance(sj, str) else "",
-                   "simulations": int(w["n_evaluations"]), "cell_simulations": int(g["n_evaluations"].sum()),
+                   "method": w["method"], "start": start, "start_job": sj,
+                   "simulations": path_sims, "cell_simulations": int(sum(_job_sims(r) for _, r in g.iterrows())),
                    "converged": bool(w["converged"]), "own_test": w.get("convergence_test", ""),
                    "own_tol": float(w.get("convergence_tol", math.nan)),
                    "own_value": float(w.get("convergence_value", math.nan)),
@@ -848,10 +900,7 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
                    "starts": int(len(g)), "A_prime": _coeff_text(coeffs_of(w, opt.columns))}
             if not paper.empty:
                 pc = paper[(paper["route"] == name) & (paper["idz"] == idz)]
-                row["paper_qf"] = float(pc["f_best"].iloc[0]) if len(pc) else math.nan
-                # no worse, to the rounding of making a start exactly feasible (A' = A0 + N p: 1e-8 relative)
-                row["best_le_paper"] = bool(row["qf"] <= row["paper_qf"] * (1 + SAME_REL)) if len(pc) else None
-                row["paper_residual"] = _residual(pc.iloc[0], paper.columns) if len(pc) else math.nan
+                row.update(_paper_columns(row["qf"], pc, paper.columns, w))
             rows.append(row)
     t = pd.DataFrame(rows)
     nested = []
@@ -865,8 +914,8 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
 def _best_rows(t: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
     paper = "paper_qf" in t.columns
     head = ["Route", "computed on", "n", "IDZ", "QF best [m/s²]", "% of initial", "% of parabola", "method", "start",
-            "simulations (job / cell)", "converged", "own test: value / tol", "restart gain"] \
-        + (["paper method QF [m/s²]", "best ≤ paper"] if paper else []) + ["nested", "A'"]
+            "simulations (path / cell)", "converged", "own test: value / tol", "restart gain"] \
+        + (["paper method QF [m/s²]", "made feasible [m/s²]", "best ≤ paper"] if paper else []) + ["nested", "A'"]
     rows = []
     for _, r in t.iterrows():
         start = r["start"] + (f" ({r['start_job']})" if r["start_job"] else "")
@@ -878,8 +927,10 @@ def _best_rows(t: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
                f"{r['restart_gain']:.1e}" if not math.isnan(r["restart_gain"]) else ""]
         if paper:
             off = r.get("paper_residual", math.nan)
+            pf = r.get("paper_feasible_qf", math.nan)
             row += [(f"{r['paper_qf']:.5g}" if not math.isnan(r["paper_qf"]) else "")
                     + (f" (off the demand by {off:.1e})" if off >= 1e-9 else ""),
+                    f"{pf:.5g}" if not math.isnan(pf) else "",
                     "" if r["best_le_paper"] is None else ("yes" if r["best_le_paper"] else "no")]
         row += ["yes" if r["nested"] else "NO", r["A_prime"]]
         rows.append([str(c) for c in row])
@@ -904,8 +955,8 @@ def best_section(root: str | Path, out: str | Path) -> str:
     nested = int(t["nested"].sum())
     summary = (f"{len(t)} cells; converged (own stopping test and restart check) {conv}/{len(t)}; nesting "
                f"QF(IDZ 1) <= QF(IDZ 2) <= QF(IDZ 3) holds in {nested}/{len(t)}; median simulations per cell: "
-               f"{float(t['simulations'].median()):.0f} of the winning start, "
-               f"{float(t['cell_simulations'].median()):.0f} of all its starts"
+               f"{float(t['simulations'].median()):.0f} along the path that found the optimum, "
+               f"{float(t['cell_simulations'].median()):.0f} of all the cell's jobs"
                + (f"; best-known <= paper method in {int(t['best_le_paper'].fillna(False).sum())}/"
                   f"{int(t['best_le_paper'].notna().sum())}" if "best_le_paper" in t.columns else "") + ".")
     md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
@@ -915,12 +966,16 @@ def best_section(root: str | Path, out: str | Path) -> str:
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows)
     rel = "" if broot == root else f" (folder {html.escape(broot.name)}/)"
     return (f"<h2>Best-known optimum per cell (experiment best{rel})</h2><p>Per route x IDZ cell the lowest "
-            f"stored optimum over its starts: y1, y2, the paper method's optimum of the cell (from-paper, where "
-            f"the paper batch has stored it; its count of simulations is the polish alone, without the paper "
-            f"method's own) and, nested, the optimum of the next tighter IDZ of the route "
-            f"(IDZ 2 from IDZ 3, IDZ 1 from IDZ 2), so QF(IDZ 1) &le; QF(IDZ 2) &le; QF(IDZ 3) by construction. "
+            f"stored optimum over its jobs. Starts: y1, y2 and, nested, the optimum of the next tighter IDZ of the "
+            f"route (IDZ 2 from IDZ 3, IDZ 1 from IDZ 2), each a coarse search; then one polish job from the best "
+            f"of them and of the paper method's optima of the cell's problem (made feasible where the penalty "
+            f"method ended off the demand, one simulation each), so QF(IDZ 1) &le; QF(IDZ 2) &le; QF(IDZ 3) by "
+            f"construction. 'start' is the start the polish job took. Simulations: of the polish job and that "
+            f"start / of every job of the cell (the paper method's own not counted). "
             f"Converged = the method's own stopping test holds and a restart from the final point gains less than "
-            f"restart_rtol. Routes 2, 4 and 6 are the optimisation problems of routes 1, 3 and 5 (the paper's "
+            f"restart_rtol. Best &le; paper compares with the paper optimum where it meets the demand (residual "
+            f"&lt; 1e-9) and with it made feasible where it does not. "
+            f"Routes 2, 4 and 6 are the optimisation problems of routes 1, 3 and 5 (the paper's "
             f"pairs differ only in the initial curve, and best starts from both): computed once (column "
             f"'computed on'); % of initial is against the route's own initial curve. {html.escape(summary)} Files: <a href=\"best.csv\">best.csv</a>, "
             f"<a href=\"best.md\">best.md</a>.</p><table><tr>{th}</tr>{body}</table>")

@@ -240,6 +240,9 @@ def _optimum_row(job: Job, res, dem, start: dict | None = None) -> dict:
         row["rounds"] = len(rounds)
     if start and start.get("start_job"):
         row["start_job"], row["start_f"] = start["start_job"], float(start["start_f"])
+        for k in ("start_candidates", "start_evaluations"):
+            if k in start:
+                row[k] = start[k]
     row.update(_coeff_columns(dem.powers, res.A_best))
     row["qf_reading"] = _qf_reading(job.cfg)
     row["runs"] = json.dumps([dict(run, round=i) for i, r in enumerate(rounds) for run in r.runs], default=str)
@@ -250,49 +253,75 @@ class SourceError(RuntimeError):
     """A warm start's source job is not done (failed, missing, or run with another config)."""
 
 
-def start_of(job: Job, store: Store, dem) -> tuple:
-    """(start for tcsim.optimise.optimise, {start_job, start_f}) of an optimisation job.
+def start_of(job: Job, store: Store, dem, evaluate=None) -> tuple:
+    """(start for tcsim.optimise.optimise, info) of an optimisation job.
 
-    initial.kind standard: the variant name (y1 | y2). initial.kind optimum: the stored optimum of
-    lowest f_best among the source jobs (the first in `sources` order on a tie) as a PolyCurve over
-    its A' columns. Raises SourceError naming the source when one is not done with the config hash
-    the job was composed with (a failed source: its own error), so that a failed source marks its
-    dependants failed with the reason."""
-    from tcsim.curves import PolyCurve
-
-    from .store import coeffs_of
-
+    initial.kind standard: the variant name (y1 | y2). initial.kind optimum: the best stored optimum
+    among the source jobs as a PolyCurve over its A' columns, made feasible where it is off the demand
+    (`_feasible_start`). A source optimum that meets the demand is ranked by its stored f_best; one made
+    feasible is ranked by its own QF, evaluate(A') -> (value, info) (one simulation each, where there
+    is more than one source and `evaluate` is given; else by its stored f_best). The first in
+    `sources` order wins a tie. info: start_job, start_f (the winner's value), and with several
+    sources start_candidates (JSON: source, f, made_feasible per source) and start_evaluations (the
+    simulations of the made-feasible sources, before the optimisation's own). Raises SourceError
+    naming the source when one has not run or ran with another config hash than the job was composed
+    with, or when every source failed (the first one's error), so that a failed source marks its
+    dependants failed with the reason; a failed source beside a done one is left out."""
     init = job.cfg["initial"]
     if init["kind"] != "optimum":
         return init["variant"], {"start_job": "", "start_f": math.nan}
-    best = None
+    cands = []
+    for sid, f, coeffs in _source_optima(job, store):
+        curve, made = _feasible_start(coeffs, dem, sid)
+        if made and evaluate is not None and len(init["sources"]) > 1:
+            value, _ = evaluate(np.array([curve.coeffs.get(p, 0.0) for p in dem.powers]))
+            f = float(value) if math.isfinite(value) else math.inf
+        cands.append((sid, f, curve, made))
+    k = min(range(len(cands)), key=lambda i: (cands[i][1], i))
+    sid, f, curve, _ = cands[k]
+    info = {"start_job": sid, "start_f": f}
+    if len(cands) > 1:
+        info["start_candidates"] = json.dumps([{"source": c[0], "f": c[1], "made_feasible": c[3]} for c in cands])
+        info["start_evaluations"] = sum(1 for c in cands if c[3] and evaluate is not None)
+    return curve, info
+
+
+def _source_optima(job: Job, store: Store) -> list[tuple]:
+    """[(label, f_best, {power: A'})] of the stored optima of a job's initial.sources (label: the job
+    id, <folder>/<job id> for another results folder's). A failed source is left out while another is
+    done (a cell's polish job goes on without a failed start); SourceError when all failed, or when a
+    source has not run or ran with another config hash."""
+    from .store import TABLE_KEYS, coeffs_of
+
+    init = job.cfg["initial"]
     folders = list(init.get("source_results") or []) or [""] * len(init["sources"])
-    own = store
+    out, failed = [], []
     for sid, shash, folder in zip(init["sources"], init["source_hashes"], folders):
-        store = Store(Path(job.cfg["runtime"]["results_dir"]) / folder) if folder else own
-        rec = store.record(sid)
+        src = Store(Path(job.cfg["runtime"]["results_dir"]) / folder) if folder else store
+        rec = src.record(sid)
         if rec is None:
-            raise SourceError(f"source job {sid} has no record in {store.root.name}/ (not run yet)")
+            raise SourceError(f"source job {sid} has no record in {src.root.name}/ (not run yet)")
+        if rec.get("status") == "failed":
+            failed.append(f"source job {sid} is failed: {rec.get('error', '')}")
+            continue
         if rec.get("status") != "done":
             raise SourceError(f"source job {sid} is {rec.get('status')}: {rec.get('error', '')}")
         if rec.get("config_hash") != shash:
             raise SourceError(f"source job {sid} was run with config hash {rec.get('config_hash')}, "
                               f"this job was composed with {shash}: re-run the batch")
-        from .store import TABLE_KEYS
-
-        path = store.part_dir("optimum", {k: rec["keys"][k] for k in TABLE_KEYS["optimum"]}) / "part-0.parquet"
+        path = src.part_dir("optimum", {k: rec["keys"][k] for k in TABLE_KEYS["optimum"]}) / "part-0.parquet"
         if not path.exists():
-            raise SourceError(f"source job {sid}: no stored optimum {path.relative_to(store.root)}")
+            raise SourceError(f"source job {sid}: no stored optimum {path.relative_to(src.root)}")
         row = pd.read_parquet(path).iloc[0]
-        if best is None or float(row["f_best"]) < best[1]:
-            coeffs = {p: a for p, a in coeffs_of(row, row.index).items() if not math.isnan(a)}
-            best = (f"{folder}/{sid}" if folder else sid, float(row["f_best"]), coeffs)
-    sid, f, coeffs = best
-    return _feasible_start(coeffs, dem, sid), {"start_job": sid, "start_f": f}
+        coeffs = {p: a for p, a in coeffs_of(row, row.index).items() if not math.isnan(a)}
+        out.append((f"{folder}/{sid}" if folder else sid, float(row["f_best"]), coeffs))
+    if not out:     # every source failed: the first one's reason
+        raise SourceError(failed[0])
+    return out
 
 
-def _feasible_start(coeffs: dict, dem, sid: str):
-    """The stored optimum `coeffs` (power -> A') as a start that meets the demand `dem` exactly: the
+def _feasible_start(coeffs: dict, dem, sid: str) -> tuple:
+    """(curve, made feasible?): the stored optimum `coeffs` (power -> A') as a start that meets the demand `dem` exactly: the
     moving-penalty method of the paper ends slightly off the demand's constraints (up to 1e-3 in
     g'(1) on routes 5 and 6), and the methods over the exact feasible set need a feasible start, so an
     optimum off them by more than 1e-9 is replaced by the nearest feasible A' = A0 + N N^T (A' - A0)
@@ -302,8 +331,9 @@ def _feasible_start(coeffs: dict, dem, sid: str):
     A = np.array([float(coeffs.get(p, 0.0)) for p in dem.powers])
     extra = {p: a for p, a in coeffs.items() if p not in dem.powers and a != 0}
     if extra or np.max(np.abs(dem.residuals(A))) <= 1e-9:
-        return PolyCurve(coeffs, name=f"optimum of {sid}")
-    return PolyCurve(dict(zip(dem.powers, dem.from_free(dem.to_free(A)))), name=f"optimum of {sid} (made feasible)")
+        return PolyCurve(coeffs, name=f"optimum of {sid}"), False
+    return PolyCurve(dict(zip(dem.powers, dem.from_free(dem.to_free(A)))),
+                     name=f"optimum of {sid} (made feasible)"), True
 
 
 def _run_optimise(job: Job, store: Store, model: Model) -> tuple[list, dict]:
@@ -315,10 +345,10 @@ def _run_optimise(job: Job, store: Store, model: Model) -> tuple[list, dict]:
     jc = job.jc
     ident = identity_columns(job, _variant_keys(store.root))
     dem = demand(jc.route.degree, jc.demand.idz)
-    start, start_info = start_of(job, store, dem)
     obj = JournalObjective(model.objective(dem), store.journal_path(job.id), job.hash)
     rounds = []
     try:
+        start, start_info = start_of(job, store, dem, evaluate=obj)
         while True:
             rounds.append(optimise(obj, dem, start if not rounds else rounds[-1].A_best,
                                    params=jc.params["optimiser"]))

@@ -176,7 +176,11 @@ class ExperimentCfg:
     curves of every cell and the nested warm starts (pipeline.jobs);
     polish_from: other experiments (e.g. paper) whose stored optima of the
     same optimisation problem each start one more job of the cell (initial
-    from-<experiment>[-<route>]), where that batch has stored them.
+    from-<experiment>[-<route>]), where that batch has stored them, or, with
+    polish_best, are more sources of the cell's polish job; polish_best: the
+    starts of a cell run with start_overrides (a coarse search) and the cell
+    ends with one job from the best of them (initial from-best), which holds
+    the cell's optimum (pipeline.jobs.experiment_jobs).
     """
 
     name: str
@@ -189,6 +193,8 @@ class ExperimentCfg:
     starts: tuple[str, ...] = ()
     nested: bool = False
     polish_from: tuple[str, ...] = ()
+    polish_best: bool = False
+    start_overrides: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.job_overrides is None:
@@ -210,6 +216,12 @@ class ExperimentCfg:
         for other in self.polish_from:
             _choice("experiment.polish_from[]", other, tuple(sorted(
                 p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if p.stem != self.name)))
+        if (self.polish_best or self.start_overrides) and not self.starts:
+            raise ValueError("experiment.polish_best / start_overrides need experiment.starts (e.g. [y1, y2]): "
+                             "the polish job starts from the best of a cell's starts")
+        if self.start_overrides and not self.polish_best:
+            raise ValueError("experiment.start_overrides apply to the starts of a cell that ends with a polish job: "
+                             "set experiment.polish_best=true (or put the overrides in experiment.overrides)")
         if self.nested and not self.starts:
             raise ValueError("experiment.nested needs experiment.starts (e.g. [y1, y2]): the tightest IDZ of a "
                              "route has no tighter optimum to start from")

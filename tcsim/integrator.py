@@ -135,9 +135,11 @@ _ROW_SIDE = np.array([-1] * WS0 + [0] * WS_STRIDE + [1] * WS_STRIDE + [0] * TRK_
 
 
 @njit(cache=True, error_model="numpy")
-def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk):
+def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk, fresh=False):
     """Forward-difference Jacobian of the accelerations J (NQ, NY) at (t, y),
-    f0 = dy/dt there. The car body's columns (positions and velocities)
+    f0 = dy/dt there. fresh: the work array wk already holds the contact
+    forces of an evaluation at (t, y) (the step's own, with no evaluation at
+    another state since), so none is repeated here. The car body's columns (positions and velocities)
     reuse the contact forces of an evaluation at y (they do not depend on
     the body's state): they are taken first, with the work array's reuse flag.
     The two wheelset sides are coupled only through the car body, so each
@@ -147,7 +149,8 @@ def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk):
     forces reused, the leading column alone (the suspension does not depend
     on the contact forces)."""
     p, fdata, fs0, fds, gdata, ctab = model
-    accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)   # contact forces at y
+    if not fresh:
+        accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, ftmp, aux, wk)   # contact forces at y
     nb = WS0                                    # the car body's DOFs come first (tcsim.state)
     for i in range(NY):
         ytmp[i] = y[i]
@@ -455,9 +458,10 @@ def ros2(y, t_end, model, ctl, events, window, limits, store, outs):
             status = st
             break
         # --- one ROS2 step, retried with a fresh Jacobian / smaller step (R5)
+        at_y = True                             # wk holds the contact forces at y (the evaluation above)
         while True:
             if age >= jac_every or age < 0:
-                fd_jacobian(t, y, f0, model, J, yt, ftmp, aux1, wk)
+                fd_jacobian(t, y, f0, model, J, yt, ftmp, aux1, wk, at_y)
                 age = 0
                 h_fact = -1.0
                 njac += 1
@@ -471,6 +475,7 @@ def ros2(y, t_end, model, ctl, events, window, limits, store, outs):
             for i in range(n):
                 yt[i] = y[i] + h * k1[i]
             bad = accelerations(t + h, yt, p, fdata, fs0, fds, gdata, ctab, f1, aux1, wk)
+            at_y = False
             if bad != 0:
                 status = 3
                 break

@@ -374,8 +374,15 @@ class Route:
 def _frame_kernel(gt, c_kap, H, s_rail, sigma, v, a, out):
     """FrameTable columns COL_* of `Route.frame_kinematics` per point from the
     g derivatives gt (4, n) [1/m^k]: curvature c_kap g, superelevation H g,
-    the exact cant phi = -sigma asin(h / s_rail) and pitch theta = -atan(h'/2)."""
+    the exact cant phi = -sigma asin(h / s_rail) and pitch theta = -atan(h'/2).
+    A point with the g derivatives of the one before (the straight, the
+    circular curve) gets that point's row."""
     for j in range(gt.shape[1]):
+        if j > 0 and gt[0, j] == gt[0, j - 1] and gt[1, j] == gt[1, j - 1] and gt[2, j] == gt[2, j - 1] \
+                and gt[3, j] == gt[3, j - 1]:
+            for c in range(out.shape[1]):
+                out[j, c] = out[j - 1, c]
+            continue
         kap, kap1 = c_kap * gt[0, j], c_kap * gt[1, j]
         h, h1, h2, h3 = H * gt[0, j], H * gt[1, j], H * gt[2, j], H * gt[3, j]
         q = s_rail * s_rail - h * h
@@ -522,25 +529,25 @@ def _geometry_kernel(R, pg, lo, ds, s0, n, a, out):
     d = np.zeros(3)
     for j in range(n):
         s = s0 + ds * j
+        ib = min(max(int(np.rint((s - lo) / ds)), 0), m - 1)
+        tb = min(max((s - lo) / ds, 0.0), m - 1.000001)
+        jb = int(tb)
         for k in range(2):
             off = a if k == 0 else -a
-            ib = int(np.rint((s - lo) / ds))
-            iw = int(np.rint((s + off - lo) / ds))
-            ib = min(max(ib, 0), m - 1)
-            iw = min(max(iw, 0), m - 1)
+            iw = min(max(int(np.rint((s + off - lo) / ds)), 0), m - 1)
+            # linear interpolation of the centre line (uniform grid)
+            tw = min(max((s + off - lo) / ds, 0.0), m - 1.000001)
+            jw = int(tw)
             for c in range(3):
-                # linear interpolation of the centre line (uniform grid)
-                tb = min(max((s - lo) / ds, 0.0), m - 1.000001)
-                tw = min(max((s + off - lo) / ds, 0.0), m - 1.000001)
-                jb, jw = int(tb), int(tw)
                 pb = pg[jb, c] + (tb - jb) * (pg[jb + 1, c] - pg[jb, c])
                 pw = pg[jw, c] + (tw - jw) * (pg[jw + 1, c] - pg[jw, c])
                 d[c] = pw - pb
+            o = GEO_STRIDE * k
             for i in range(3):
-                out[j, GEO_STRIDE * k + GEO_D + i] = R[ib, 0, i] * d[0] + R[ib, 1, i] * d[1] + R[ib, 2, i] * d[2]
+                b0, b1, b2 = R[ib, 0, i], R[ib, 1, i], R[ib, 2, i]
+                out[j, o + GEO_D + i] = b0 * d[0] + b1 * d[1] + b2 * d[2]
                 for l in range(3):
-                    out[j, GEO_STRIDE * k + GEO_R + 3 * i + l] = (R[ib, 0, i] * R[iw, 0, l] + R[ib, 1, i] * R[iw, 1, l]
-                                                      + R[ib, 2, i] * R[iw, 2, l])
+                    out[j, o + GEO_R + 3 * i + l] = b0 * R[iw, 0, l] + b1 * R[iw, 1, l] + b2 * R[iw, 2, l]
 
 
 def geometry_table(route, s0: float, ds: float, n: int, a: float) -> np.ndarray:
