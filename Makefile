@@ -16,10 +16,11 @@ help:
 	@echo "make bench    benchmarks: simulation time, QF1 error vs reference, FASTSIM, contact lookup"
 	@echo "make bench-opt  simulations each optimiser needs to within 0.5 % of the optimum (results/bench/optimisers.json)"
 
+# --no-compile: the installed packages' bytecode is written on first import, for the modules used
+# (compiling every file of every dependency up front was half of the set-up's time)
 $(STAMP): pyproject.toml
 	@test -x $(VPY) || $(PY) -m venv $(VENV)
-	$(VPY) -m pip install -q --upgrade pip
-	$(VPY) -m pip install -q -e '.[test]'
+	$(VPY) -m pip install -q --no-compile -e '.[test]'
 	@touch $(STAMP)
 
 # experiment paper first (its optima are one of best's starts per cell), then best, both without a report,

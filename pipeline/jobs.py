@@ -590,12 +590,19 @@ def _stored_sources(other: str, jobs: list, overrides: Sequence[str], exp) -> di
     the paper). A cell without any gets none, and a notice says so once."""
     from .store import Store
 
-    mine = [f"experiment={other}"] + [o for o in overrides if _key(o).split(".")[0].split("/")[0] != "experiment"]
-    composed = experiment_jobs(mine, polish=False)
-    root, _ = batch_root(mine, composed)
-    store = Store(root)
-    done = [j for j in composed[1] if j.task == "optimise" and store.is_done(j.id, j.hash)]
     cells = sorted({(_plan_route(j), j.keys["idz"]) for j in jobs if j.task == "optimise"})
+    mine = [f"experiment={other}"] + [o for o in overrides if _key(o).split(".")[0].split("/")[0] != "experiment"]
+    rdir = Path(jobs[0].cfg["runtime"]["results_dir"]) if jobs else Path(".")
+    oname = OmegaConf.load(CONF_DIR / "experiment" / f"{other}.yaml").get("name", other)
+    base = results_root({"experiment": {"name": oname}, "quick": bool(jobs and jobs[0].cfg.get("quick")),
+                         "runtime": {"results_dir": str(rdir)}}).name
+    if (rdir / base / "jobs").is_dir() or any(rdir.glob(f"{base}-*/jobs")):   # a folder of it has records
+        composed = experiment_jobs(mine, polish=False)
+        root, _ = batch_root(mine, composed)
+        store = Store(root)
+        done = [j for j in composed[1] if j.task == "optimise" and store.is_done(j.id, j.hash)]
+    else:                                   # none anywhere: nothing to find (and nothing to compose)
+        root, done = rdir / other, []
     out, missing = {}, []
     for rname, idz in cells:
         prob = route_problem(next(j for j in jobs if j.task == "optimise" and _plan_route(j) == rname).cfg["route"])

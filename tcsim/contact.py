@@ -382,17 +382,38 @@ class _Geometry:
     def e(self, w, y, phi):
         """Vertical separation minus dz, e(p) (m, n), and de/dphi, for wheel w."""
         s = 1.0 if w == 0 else -1.0
-        c, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
-        eta = s * (self.b + self.pw)[None, :]
-        r = self.p.r0 + self.F[None, :]
-        Py = y[:, None] + eta * c + r * sn                      # Eq. (1)
-        Pz = self.p.r0 + eta * sn - r * c
-        u = s * Py - 0.5 * self.p.gauge + self.u_g
-        zr, dzr = self.rail_z(u)
-        e = Pz + zr                                             # Z - (-z_rail)
-        # de/dphi = dPz/dphi + z_r'(u) du/dphi
-        de = (eta * c + r * sn) + dzr * s * (-eta * sn + r * c)
+        e = np.empty((y.size, self.pw.size))
+        de = np.empty_like(e)
+        _separation(s, np.asarray(y, dtype=float), np.cos(phi), np.sin(phi), self.b, self.pw, self.F, self.p.r0,
+                    0.5 * self.p.gauge, self.u_g, self.ur[0], self.ur[1] - self.ur[0], self.zr, self.dzr, e, de)
         return e, de
+
+
+@njit(cache=True)
+def _separation(s, y, c, sn, b, pw, F, r0, half_gauge, u_g, u0, du, zr, dzr, e, de):
+    """`_Geometry.e` point by point (the same operations in the same order): wheel point j of the
+    wheelset at y_i rolled by phi_i (cos c_i, sin sn_i), Eq. (1), against the rail on its uniform
+    grid (u0, du; linear interpolation, +inf outside)."""
+    n = zr.size
+    for i in range(y.size):
+        ci, si = c[i], sn[i]
+        for j in range(pw.size):
+            eta = s * (b + pw[j])
+            r = r0 + F[j]
+            Py = y[i] + eta * ci + r * si                          # Eq. (1)
+            Pz = r0 + eta * si - r * ci
+            u = s * Py - half_gauge + u_g
+            t = (u - u0) / du
+            tc = min(max(t, 0.0), n - 1.000001)
+            k = int(tc)
+            f = tc - k
+            z = zr[k] * (1.0 - f) + zr[k + 1] * f
+            dz = dzr[k] * (1.0 - f) + dzr[k + 1] * f
+            if not (t >= 0.0 and t <= n - 1):
+                z = np.inf
+            e[i, j] = Pz + z                                       # Z - (-z_rail)
+            # de/dphi = dPz/dphi + z_r'(u) du/dphi
+            de[i, j] = (eta * ci + r * si) + dz * s * (-eta * si + r * ci)
 
 
 def placed_profiles(p: ContactParams, w: int, y: float = 0.0, roll: float = 0.0,

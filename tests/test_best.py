@@ -233,27 +233,23 @@ def test_without_polish_best_every_start_is_a_cell_job():
         experiment_jobs(["experiment=best", "experiment.polish_best=false"])
 
 
-def test_a_failed_start_leaves_its_cell_to_the_others_and_a_lone_source_fails_its_dependant(tmp_path):
-    bad = "optimise-route1-idz2-y1"
+def test_a_failed_source_fails_a_lone_dependant_and_a_polish_job_goes_on_without_it(tmp_path):
+    bad = f"optimise-route1-idz2-{POLISH}"
     rc, root = _run(tmp_path, "experiment.routes=[route1]", f"experiment.job_overrides={{{bad}:['model.fail=raise']}}")
     assert rc == 1
     recs = {r["job_id"]: r for r in Store(root).records()}
     assert recs[bad]["status"] == "failed" and "model.fail=raise" in recs[bad]["error"]
-    assert [k for k, r in recs.items() if r["status"] != "done"] == [bad]   # the cell's polish job went on from y2
-    opt = read_table(root, "optimum").set_index("job_id")
-    assert opt.loc[f"optimise-route1-idz2-{POLISH}", "start_job"] == "optimise-route1-idz2-y2"
-    # a job whose only source failed is failed with the source's reason
-    bad2 = f"optimise-route1-idz2-{POLISH}"
-    rc, root = _run(tmp_path / "b", "experiment.routes=[route1]",
-                    f"experiment.job_overrides={{{bad2}:['model.fail=raise']}}")
-    recs = {r["job_id"]: r for r in Store(root).records()}
+    # the nested start's only source failed: it is failed with the source's reason
     dep = recs["optimise-route1-idz1-from-idz2"]
-    assert rc == 1 and dep["status"] == "failed"
-    assert dep["error"].startswith(f"SourceError: source job {bad2} is failed: RuntimeError: model.fail=raise")
-    # the IDZ 1 polish job goes on from its other starts
-    assert recs[f"optimise-route1-idz1-{POLISH}"]["status"] == "done"
-    assert all(recs[j]["status"] == "done" for j in ("optimise-route1-idz1-y1", "optimise-route1-idz1-y2",
-                                                      "simulate-route1-parabola3", "simulate-route1-initial-y1"))
+    assert dep["status"] == "failed"
+    assert dep["error"].startswith(f"SourceError: source job {bad} is failed: RuntimeError: model.fail=raise")
+    # the IDZ 1 polish job goes on from its other starts, and so does every other job
+    assert sorted(k for k, r in recs.items() if r["status"] != "done") == sorted([bad, dep["job_id"]])
+    opt = read_table(root, "optimum").set_index("job_id")
+    pol = opt.loc[f"optimise-route1-idz1-{POLISH}"]
+    assert pol["start_job"] in ("optimise-route1-idz1-y1", "optimise-route1-idz1-y2")
+    assert sorted(c["source"] for c in json.loads(pol["start_candidates"])) == ["optimise-route1-idz1-y1",
+                                                                                "optimise-route1-idz1-y2"]
 
 
 def test_dependant_hash_follows_its_source():

@@ -254,17 +254,21 @@ def test_dead_worker_is_recorded_and_the_batch_goes_on(tmp_path):
 
 def test_resume_after_kill_gives_identical_results(tmp_path):
     ov = SURR + ["experiment.routes=[route1,route3,route5]", "optimiser.i_lim=25", "optimiser.max_restarts=1"]
-    clean, killed = tmp_path / "clean", tmp_path / "killed"
+    clean = tmp_path / "clean"
     assert run_batch(ov + [f"runtime.results_dir={clean}"], report=False) == 0
-    p = subprocess.Popen([sys.executable, "-m", "pipeline.all", *ov, f"runtime.results_dir={killed}"], cwd=REPO,
-                         env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    jobs = batch_root(ov + [f"runtime.results_dir={killed}"])[0] / "jobs"
-    t0 = time.time()
-    while time.time() - t0 < 120 and p.poll() is None and len(list(jobs.glob("*.json"))) < 3:
-        time.sleep(0.02)
-    os.killpg(p.pid, signal.SIGKILL)
-    p.wait()
-    n_before = len(list(jobs.glob("*.json")))
+    for attempt in range(3):    # a busy machine may let the whole batch finish before the kill: again
+        killed = tmp_path / f"killed{attempt}"
+        p = subprocess.Popen([sys.executable, "-m", "pipeline.all", *ov, f"runtime.results_dir={killed}"], cwd=REPO,
+                             env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        jobs = batch_root(ov + [f"runtime.results_dir={killed}"])[0] / "jobs"
+        t0 = time.time()
+        while time.time() - t0 < 120 and p.poll() is None and len(list(jobs.glob("*.json"))) < 3:
+            time.sleep(0.01)
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+        n_before = len(list(jobs.glob("*.json")))
+        if n_before < 14:
+            break
     assert 0 < n_before < 14, "the run should have been killed part-way"
     assert run_batch(ov + [f"runtime.results_dir={killed}"], report=False) == 0
     a, b = _tables(batch_root(ov + [f"runtime.results_dir={clean}"])[0]), _tables(jobs.parent)
