@@ -29,9 +29,9 @@ polish_from: [paper]
 # automatic restart (the next round is the restart): at most 3 x (400 + restart_budget 40) = 1320
 overrides: [optimiser=cobyqa, job.rounds=3, optimiser.i_lim=400, optimiser.max_restarts=0, optimiser.initial_step=0.01]
 # the starts (y1, y2, from-idz<k>): a coarse COBYQA search, initial radius 0.1 and final radius 1e-3 (RMS
-# change of the curvature shape g [-]; ASSUMPTION: 1e-3 cut the simulations of a start by 30-40 % on routes
-# 1, 3 and 5 against 1e-5 while ending within 0.1 % of its QF), one round of at most 200 simulations and no
-# restart check (the polish job does that once per cell)
+# change of the curvature shape g [-]; ASSUMPTION: 1e-3 cut the simulations of a start by 17-37 % on routes
+# 1, 3 and 5 against 1e-5 while ending within 0.1 % of its QF, docs/optimise.md), one round of at most 200
+# simulations and no restart check (the polish job does that once per cell)
 start_overrides: [optimiser.initial_step=0.1, optimiser.conv_tol=1.0e-3, optimiser.restart_check=false, job.rounds=1, optimiser.i_lim=200]
 quick_overrides: [optimiser.i_lim=12, optimiser.max_restarts=0, optimiser.restart_budget=8]
 job_overrides: null
