@@ -1,10 +1,12 @@
 """Run a whole experiment and its report: `python -m pipeline.all [overrides]`.
 
-`make all` runs the experiment `best` (21 nested multi-start optimisations
-+ 6 baselines for the 16 cells, results/best/, `--no-report`) and then `paper` (16
-optimisations + 12 baseline simulations) with joblib across the cores, one
-tqdm bar for the jobs with the live rate of simulations per second, then
-writes the report (results/paper/report/, with best's section). `make
+`make all` runs the experiment `paper` (16 optimisations + 12 baseline
+simulations, `--no-report`), then `best` (21 coarse nested starts, 8 polish
+jobs and 6 baselines for the 16 cells, results/best/, `--no-report`; the
+paper's optima are sources of its polish jobs), with joblib across the
+cores, one tqdm bar for the jobs with the live rate of simulations per
+second, then the report of both (results/paper/report/, with best's
+section). `make
 quick` (quick=true) does the same with a small evaluation limit into
 results/quick-best/ and results/quick/.
 

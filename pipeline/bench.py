@@ -133,8 +133,8 @@ def _profile(route, system, v):
         "steps: right-hand side (2 per step)": n_rhs * rhs,
         "  of which FASTSIM (creep forces)": n_rhs * (rhs - rhs_nocreep),
         "finite-difference Jacobian": njac * jac_s,
-        # a Jacobian: 13 full evaluations (one more after a rejected step) (the wheelset sides' columns in pairs) and 12 + 13 with the
-        # contact forces reused (the car body's columns; the body rows of each pair)
+        # a Jacobian: 13 full evaluations (the wheelset sides' columns in pairs; one more after a rejected
+        # step) and 12 + 13 with the contact forces reused (the car body's columns; the body rows of each pair)
         "  of which evaluations with the contact forces reused": njac * 25 * rhs_reuse,
         "W matrix, LU and two solves": n_lu * lu_s + (steps - n_lu) * 0.2 * lu_s,
     }

@@ -853,7 +853,8 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
     jobs of the cell, their sources' ranking included); converged (own stopping test and restart
     check); own_test, own_tol, own_value; restart_gain (the restart check's relative improvement);
     starts (stored jobs of the cell); nested (qf <= the next tighter IDZ's on the route; True where
-    there is none); A_prime; and with `paper_root` (a paper-method folder) `_paper_columns`."""
+    there is none; to 1e-8 relative, SAME_REL); A_prime; and with `paper_root` (a paper-method folder)
+    `_paper_columns`."""
     best_root = Path(best_root)
     opt = read_table(best_root, "optimum")
     if opt.empty:
@@ -906,7 +907,8 @@ def best_frame(best_root: str | Path, paper_root: str | Path | None = None) -> p
     nested = []
     for _, r in t.iterrows():
         tighter = t[(t["route"] == r["route"]) & (t["idz"] > r["idz"])].sort_values("idz")
-        nested.append(bool(r["qf"] <= tighter["qf"].iloc[0]) if len(tighter) else True)
+        # to the rounding of re-simulating the tighter optimum made exactly feasible (SAME_REL)
+        nested.append(bool(r["qf"] <= tighter["qf"].iloc[0] * (1 + SAME_REL)) if len(tighter) else True)
     t["nested"] = nested
     return t
 
