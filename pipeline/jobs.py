@@ -520,8 +520,9 @@ def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tu
                     plan.append([f"route={rname}", f"demand=idz{idz}", "job.task=optimise"]
                                 + ([f"initial={st}"] if st else []))
             if exp.starts:   # tightest first: level 0 has no tighter cell, level i starts from level i - 1
-                for lev, idz in enumerate(sorted(set(int(i) for i in idz_runs), reverse=True)):
-                    levels.setdefault(lev, []).append((rname, idz))
+                levels.setdefault(0, []).append((rname, max(int(i) for i in idz_runs), None))
+                for lev, (idz, k) in enumerate(nested_plan(idz_runs), 1):
+                    levels.setdefault(lev, []).append((rname, idz, k))
         for curve in exp.baselines:
             sims.append([f"route={rname}", "job.task=simulate", f"job.curve={curve}"])
     jobs = _compose_jobs(plan, starts_common, exp) + _compose_jobs(sims, common, exp)
@@ -537,15 +538,14 @@ def experiment_jobs(overrides: Sequence[str] = (), *, polish: bool = True) -> tu
     for lev in sorted(levels):
         if exp.nested and lev > 0:
             plans = []
-            for rname, idz in levels[lev]:
-                k = next(i for r, i in levels[lev - 1] if r == rname)
+            for rname, idz, k in levels[lev]:
                 src = [j for j in _cell_jobs(jobs, rname, k)
                        if not exp.polish_best or j.cfg["initial"]["variant"] == POLISH]
                 plans.append(_start_plan(rname, idz, f"from-idz{k}", [(j.id, j.hash, "") for j in src]))
             jobs += _compose_jobs(plans, starts_common, exp)
         if exp.polish_best:
             plans = [_start_plan(rname, idz, POLISH, [(j.id, j.hash, "") for j in _cell_jobs(jobs, rname, idz)]
-                                 + [s for _, s in stored.get((rname, idz), [])]) for rname, idz in levels[lev]]
+                                 + [s for _, s in stored.get((rname, idz), [])]) for rname, idz, _ in levels[lev]]
             jobs += _compose_jobs(plans, common, exp)
     unknown = sorted(set(exp.job_overrides) - {j.id for j in jobs} - {j.base_id for j in jobs})
     if unknown:

@@ -366,19 +366,6 @@ class _Geometry:
         self.ur = np.linspace(self.rail.y[0], self.rail.y[-1], nu_)
         self.zr, self.dzr, self.d2zr = self.rail.evaluate(self.ur)
 
-    def rail_z(self, u):
-        """Rail z (down) and slope at canonical u; +inf / 0 outside."""
-        u0, du, n = self.ur[0], self.ur[1] - self.ur[0], self.ur.size
-        t = (u - u0) / du
-        inside = (t >= 0.0) & (t <= n - 1)
-        tc = np.clip(t, 0.0, n - 1.000001)
-        i = tc.astype(np.int64)
-        f = tc - i
-        z = self.zr[i] * (1.0 - f) + self.zr[i + 1] * f
-        dz = self.dzr[i] * (1.0 - f) + self.dzr[i + 1] * f
-        z = np.where(inside, z, np.inf)
-        return z, dz
-
     def e(self, w, y, phi):
         """Vertical separation minus dz, e(p) (m, n), and de/dphi, for wheel w."""
         s = 1.0 if w == 0 else -1.0
