@@ -8,7 +8,8 @@ Runs in one process and prints a table:
      the error of every reading QF1, QF1a, QF1d, kinked parabola included);
  (c) the same simulation through scipy.integrate.solve_ivp (LSODA) with the
      same numba right-hand side, and the speed ratio;
- (d) per-call times of the right-hand side, FASTSIM (tcsim.creep.bench_fastsim)
+ (d) per-call times of the right-hand side, FASTSIM per contact, alone and in a
+     batch of 4 (tcsim.creep.bench_fastsim)
      and the contact look-up (tcsim.contact.bench_lookup);
  (e) a profile of one simulation: per-call times of the right-hand side (with
      and without FASTSIM, with the contact forces reused), the Jacobian and the
@@ -36,7 +37,7 @@ from tcsim.simulate import simulate  # noqa: E402
 from tcsim.state import NAUX, NQ, NY  # noqa: E402
 from tcsim.system import static_equilibrium  # noqa: E402
 from tcsim.state import WS0, WS_Y  # noqa: E402
-from tcsim.vehicle import P_CREEP, WK_FLAG, WK_SIZE, accelerations  # noqa: E402
+from tcsim.vehicle import P_CREEP, WK_FLAG, accelerations, work_size  # noqa: E402
 
 
 @njit(cache=True)
@@ -97,7 +98,7 @@ def _profile(route, system, v):
     wall = time.perf_counter() - t0
     prep = system.prepare(route, v, s_start=float(full.s[0]))
     ts, Y = np.ascontiguousarray(full.t), np.ascontiguousarray(full["state"])
-    f, aux, wk = np.zeros(NY), np.zeros(NAUX), np.zeros(WK_SIZE)
+    f, aux, wk = np.zeros(NY), np.zeros(NAUX), np.zeros(work_size(prep.p))
     p_nocreep = prep.p.copy()
     p_nocreep[P_CREEP] = 0.0
 
@@ -121,7 +122,7 @@ def _profile(route, system, v):
     lu_s = (time.perf_counter() - t1) / 2000
     y_mid, f_mid = Y[len(ts) // 2].copy(), prep.rhs(float(ts[len(ts) // 2]), Y[len(ts) // 2])[0]
     args = (float(ts[len(ts) // 2]), y_mid, f_mid, prep.arrays, np.zeros((NQ, NY)), np.zeros(NY), np.zeros(NY),
-            np.zeros(NAUX), np.zeros(WK_SIZE))
+            np.zeros(NAUX), np.zeros(work_size(prep.p)))
     _jac_loop(2, *args)
     t1 = time.perf_counter()
     _jac_loop(200, *args)
@@ -175,7 +176,7 @@ def _scipy_run(route, system, v, s_from, s_to, method):
     y0 = static_equilibrium(system, v)
     f = np.zeros(NY)
     aux = np.zeros(NAUX)
-    wk = np.zeros(WK_SIZE)
+    wk = np.zeros(work_size(prep.p))
 
     def fun(t, y):
         accelerations(t, y, prep.p, prep.fdata, prep.fs0, prep.fds, prep.gdata, prep.ctab, f, aux, wk)
@@ -211,7 +212,8 @@ def _print(out, rows, rows_sp, wall_own, r_own, s_from, s_to, sol) -> None:
           f"{prof['rejected_steps']} rejected, {prof['jacobians']} Jacobians, {prof['rhs_calls']} RHS calls):")
     for k, x in prof["parts_s"].items():
         print(f"  {k:55s} {x * 1e3:7.1f} ms  {prof['parts_pct'][k]:5.1f} %")
-    print(f"RHS call {out['rhs_call_s'] * 1e6:.2f} us, FASTSIM call {out['fastsim_call_s'] * 1e6:.3f} us "
+    print(f"RHS call {out['rhs_call_s'] * 1e6:.2f} us, FASTSIM {out['fastsim_call_s'] * 1e6:.3f} us a contact alone, "
+          f"{out['fastsim_contact_in_batch_of_4_s'] * 1e6:.3f} us a contact in a batch of 4 "
           f"({sol.fastsim_nx}x{sol.fastsim_ny}), contact lookup {out['contact_lookup_s'] * 1e9:.1f} ns")
 
 
@@ -286,7 +288,7 @@ def main(argv=None) -> int:
     # (d) per-call times
     prep = system.prepare(route, v)
     y = static_equilibrium(system, v)
-    f, aux, wk = np.zeros(NY), np.zeros(NAUX), np.zeros(WK_SIZE)
+    f, aux, wk = np.zeros(NY), np.zeros(NAUX), np.zeros(work_size(prep.p))
     args_ = (y.copy(), prep.p, prep.fdata, prep.fs0, prep.fds, prep.gdata, prep.ctab, f, aux, wk)
     _rhs_loop(10, *args_)
     n = 20000
@@ -294,6 +296,8 @@ def main(argv=None) -> int:
     _rhs_loop(n, *args_)
     out["rhs_call_s"] = (time.perf_counter() - t0) / n
     out["fastsim_call_s"] = creep.bench_fastsim(nx=sol.fastsim_nx, ny=sol.fastsim_ny)
+    # per contact when the right-hand side's 4-5 contacts share one call (tcsim.creep.fastsim_batch)
+    out["fastsim_contact_in_batch_of_4_s"] = creep.bench_fastsim(nx=sol.fastsim_nx, ny=sol.fastsim_ny, batch=4)
     out["contact_lookup_s"] = C.bench_lookup(system.contact)
     # (e) profile of one simulation (route 1): which part costs what
     out["profile"] = prof = _profile(route, system, v)

@@ -736,7 +736,7 @@ def pack_contact(table, smooth: float = 0.0, tread: str = "multi") -> np.ndarray
     return np.concatenate([[float(n), y0, dy], rows.ravel()])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def contact_lookup(packed, y, out):
     """Linear interpolation of every contact-table field at lateral
     displacement y [m] (clamped to the table) into out (NCF,). A column that

@@ -97,8 +97,10 @@ __all__ = [
     "kalker_coefficients_nb",
     "flexibilities",
     "fastsim",
-    "fastsim_work",
+    "fastsim_batch",
     "FASTSIM_WORK_ROWS",
+    "NCT",
+    "CT_XI", "CT_ETA", "CT_PHI", "CT_A", "CT_B", "CT_N", "CT_L1", "CT_L2", "CT_L3", "CT_FX", "CT_FY", "CT_MZ",
     "fastsim_L",
     "fastsim_original_L",
     "bench_fastsim",
@@ -252,7 +254,7 @@ _DS = (_S_MAX - _S_MIN) / (_NS - 1)
 _INVC_TABLE = np.ascontiguousarray(np.exp(-_ln_c_columns(np.linspace(_S_MIN, _S_MAX, _NS))))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def kalker_coefficients_nb(a_over_b, nu):
     """Numba version of `kalker_coefficients` (scalars): linear look-up of 1/C
     in ln(a/b) on a 4001-point table (relative difference < 3e-5), then the
@@ -295,65 +297,81 @@ def flexibilities(a, b, G, C11, C22, C23):
     return L1, L2, L3
 
 
-# fast-math flags for the FASTSIM kernel: re-association lets LLVM vectorise
-# the loop over strips (SIMD sqrt/div); no approximate functions, no
-# finite-math assumptions.
-_FASTMATH = {"nsz", "contract", "reassoc"}
-
-
-# rows of the per-strip work array of the FASTSIM kernels
+# rows of the strip work array of the FASTSIM kernels (one column per strip of every contact)
 _PX = 0    # longitudinal traction p [Pa] at the current element, per strip
 _PY = 1    # lateral traction q [Pa]
 _CX = 2    # Eq. (4): increment of p per element
 _CY = 3    # Eq. (4): increment of q per element, creepage eta part
 _CS = 4    #          ... spin part, times x_mid / a_j
-_GG = 5    # traction bound / ((2k-1)(2nx-2k+1))
+_GG = 5    # traction bound / ((2k-1)(2nx-2k+1)) [Pa]
 _WW = 6    # element area dx_j dy
 _WA = 7    # dx_j dy a_j
 _WY = 8    # dx_j dy y_j
-_IG = 9    # 1 / (1 - eta_j^2)
+_IG = 9    # 1 / _GG
 _SL = 10   # 1.0 where the previous element slipped, else 0.0
-_NWK = 11
-FASTSIM_WORK_ROWS = _NWK   # rows of the work array of `fastsim_work`
+_SX = 11   # the strip's part of Fx [N]
+_SY = 12   # ... of Fy [N]
+_SM = 13   # ... of Mz [N m]
+_NWK = 14
+FASTSIM_WORK_ROWS = _NWK   # rows of the strip work array of `fastsim_batch` (columns: nc * ny)
+
+# rows of the contact array of `fastsim_batch` (one column per contact)
+CT_XI, CT_ETA, CT_PHI = 0, 1, 2   # creepages [-], [-], [1/m]
+CT_A, CT_B, CT_N = 3, 4, 5        # semi-axes [m], normal force [N]
+CT_L1, CT_L2, CT_L3 = 6, 7, 8     # flexibilities [m/Pa], Eq. (3)
+CT_FX, CT_FY, CT_MZ = 9, 10, 11   # results: Fx, Fy [N], Mz [N m], contact-plane axes
+NCT = 12                          # rows of the contact array
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk):
-    """Per-strip constants of the FASTSIM kernels into wk (rows _CX.._IG) and
-    the traction-bound factor mu p0 / nx^2 [Pa] (Eq. 5, with p0 scaled so
-    that the discrete pressure integrates to N). Strip j: centre y_j = b eta_j,
+@njit(cache=True, error_model="numpy")
+def _strip_sum(ny):
+    """sum_j (1 - eta_j^2)^(3/2) over the strips (the pressure's integral across them, / b)."""
+    inv_ny = 1.0 / ny
+    sy = 0.0
+    for j in range(ny):
+        eta_j = -1.0 + (2.0 * j + 1.0) * inv_ny
+        e2 = 1.0 - eta_j * eta_j
+        sy += e2 * math.sqrt(e2)
+    return sy
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, sy, wk, o):
+    """Per-strip constants of one contact into columns o .. o + ny - 1 of wk
+    (rows _CX.._IG), the traction-bound factor mu p0 / nx^2 (Eq. 5, with p0
+    scaled so that the discrete pressure integrates to N) folded into _GG;
+    sy = `_strip_sum`(ny). Strip j: centre y_j = b eta_j,
     eta_j = -1 + (2j+1)/ny, half-length a_j = a sqrt(1 - eta_j^2), nx
     elements of length dx_j = 2 a_j / nx."""
     inv_ny = 1.0 / ny
     inv_nx = 1.0 / nx
     dy = 2.0 * b * inv_ny
-    sy = 0.0
-    for j in range(ny):
-        eta_j = -1.0 + (2.0 * j + 1.0) * inv_ny
-        e2 = 1.0 - eta_j * eta_j
-        r = math.sqrt(e2)
-        sy += e2 * r
-        aj = a * r
-        dx = 2.0 * aj * inv_nx
-        y = b * eta_j
-        wk[_CX, j] = -(xi - phi * y) * dx / L1
-        wk[_CY, j] = -eta * dx / L2
-        wk[_CS, j] = -phi * dx * aj / L3
-        wk[_GG, j] = e2
-        wk[_IG, j] = 1.0 / e2
-        w = dx * dy
-        wk[_WW, j] = w
-        wk[_WA, j] = w * aj
-        wk[_WY, j] = w * y
     # sum_k (1 - t_k^2) = (2 nx^2 + 1) / (3 nx), 1 - t_k^2 = (2k-1)(2nx-2k+1)/nx^2
     sx = (2.0 * nx * nx + 1.0) / (3.0 * nx)
     p0 = N / (a * b * (2.0 * inv_nx) * sx * (2.0 * inv_ny) * sy)
-    return mu * p0 * inv_nx * inv_nx
+    gmul = mu * p0 * inv_nx * inv_nx
+    for j in range(ny):
+        eta_j = -1.0 + (2.0 * j + 1.0) * inv_ny
+        e2 = 1.0 - eta_j * eta_j
+        aj = a * math.sqrt(e2)
+        dx = 2.0 * aj * inv_nx
+        y = b * eta_j
+        c = o + j
+        wk[_CX, c] = -(xi - phi * y) * dx / L1
+        wk[_CY, c] = -eta * dx / L2
+        wk[_CS, c] = -phi * dx * aj / L3
+        g = e2 * gmul
+        wk[_GG, c] = g
+        wk[_IG, c] = 1.0 / g
+        w = dx * dy
+        wk[_WW, c] = w
+        wk[_WA, c] = w * aj
+        wk[_WY, c] = w * y
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, error_model="numpy")
 def fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
-    """FASTSIM with given flexibilities and the slip update (6) (kernel of `fastsim`).
+    """FASTSIM with given flexibilities and the slip update (6) (one contact of `fastsim_batch`).
 
     Parameters
     ----------
@@ -369,41 +387,29 @@ def fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     -------
     (Fx, Fy, Mz) : forces [N] and spin moment about z [N m] on the wheel from
         the rail, contact-plane axes (module docstring).
-
-    Notes
-    -----
-    Strip j (centre y_j = b eta_j, eta_j = -1 + (2j+1)/ny) has half-length
-    a_j = a sqrt(1 - eta_j^2) and nx elements of length dx_j = 2 a_j / nx
-    with centres x_jk = a_j t_k, t_k = 1 - (2k-1)/nx. All strips are marched
-    together, element k by element k (the strips are independent, so the
-    inner loop over strips vectorises); Mz = sum (x q - y p) dA.
     """
-    if nx < 1 or ny < 1:
-        raise ValueError("fastsim: grid sizes nx, ny must be >= 1")
-    if not mu >= 0.0:
-        raise ValueError("fastsim: friction coefficient mu must be >= 0")
-    if N <= 0.0 or a <= 0.0 or b <= 0.0 or mu == 0.0:
-        return 0.0, 0.0, 0.0
-    return _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, np.empty((_NWK, ny)))
+    ct = np.empty((NCT, 1))
+    ct[CT_XI, 0], ct[CT_ETA, 0], ct[CT_PHI, 0] = xi, eta, phi
+    ct[CT_A, 0], ct[CT_B, 0], ct[CT_N, 0] = a, b, N
+    ct[CT_L1, 0], ct[CT_L2, 0], ct[CT_L3, 0] = L1, L2, L3
+    fastsim_batch(ct, 1, mu, nx, ny, np.empty((_NWK, max(ny, 1))))
+    return ct[CT_FX, 0], ct[CT_FY, 0], ct[CT_MZ, 0]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk):
-    """The march of `fastsim_L` (N, a, b, mu > 0) with the per-strip work
-    array wk (FASTSIM_WORK_ROWS, >= ny) given by the caller."""
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _march(wk, ns, nx):
+    """March the first ns strips of wk (constants from `_strips`) over their nx
+    elements, the slip update (6), into the strips' force parts _SX, _SY, _SM."""
     inv_nx = 1.0 / nx
-    gmul = _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk)
     px, py, cx, cy, cs = wk[_PX], wk[_PY], wk[_CX], wk[_CY], wk[_CS]
     gg, ww, wa, wy, ig, sl = wk[_GG], wk[_WW], wk[_WA], wk[_WY], wk[_IG], wk[_SL]
+    sfx, sfy, smz = wk[_SX], wk[_SY], wk[_SM]
     tiny = 1e-300   # keeps g / |p| finite when the traction is exactly zero
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
     # k = 1: half a step from the leading edge x = a_j to the first centre
     t = 1.0 - inv_nx
     tm = 1.0 - 0.5 * inv_nx
-    wgt = gmul * (2 * nx - 1)
-    for j in range(ny):
+    wgt = float(2 * nx - 1)
+    for j in range(ns):
         qx = 0.5 * cx[j]
         qy = 0.5 * (cy[j] + cs[j] * tm)
         g = gg[j] * wgt
@@ -414,17 +420,17 @@ def _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk):
         px[j] = qx
         py[j] = qy
         sl[j] = 1.0 if slip else 0.0
-        fx += qx * ww[j]
-        fy += qy * ww[j]
-        mz += t * qy * wa[j] - qx * wy[j]
+        sfx[j] = qx * ww[j]
+        sfy[j] = qy * ww[j]
+        smz[j] = t * qy * wa[j] - qx * wy[j]
     wprev = wgt
     for k in range(2, nx + 1):
         t = 1.0 - (2.0 * k - 1.0) * inv_nx
         tm = t + inv_nx                     # mid-point of the step, / a_j
-        wgt = gmul * ((2 * k - 1) * (2 * nx - 2 * k + 1))
+        wgt = float((2 * k - 1) * (2 * nx - 2 * k + 1))
         rw = wgt / wprev
         iwp = 1.0 / wprev
-        for j in range(ny):
+        for j in range(ns):
             dqx = cx[j]                     # Eq. (4): stick increment
             dqy = cy[j] + cs[j] * tm
             ox = px[j]
@@ -448,15 +454,68 @@ def _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk):
             qy = ty * s
             px[j] = qx
             py[j] = qy
-            fx += qx * ww[j]
-            fy += qy * ww[j]
-            mz += t * qy * wa[j] - qx * wy[j]
+            sfx[j] += qx * ww[j]
+            sfy[j] += qy * ww[j]
+            smz[j] += t * qy * wa[j] - qx * wy[j]
         wprev = wgt
-    return fx, fy, mz
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def fastsim_batch(ct, nc, mu, nx, ny, wk):
+    """FASTSIM with the slip update (6) for the first nc contacts of ct at once.
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+    ct : (NCT, >= nc) contact array; rows CT_XI .. CT_L3 are read (creepages,
+        semi-axes, normal force, flexibilities as in `fastsim_L`), rows
+        CT_FX, CT_FY, CT_MZ receive the forces; a contact with N, a or b <= 0
+        gets zero forces.
+    mu : friction coefficient [-], >= 0 (0: zero forces).
+    nx, ny : elements per strip and number of strips (>= 1).
+    wk : strip work array (FASTSIM_WORK_ROWS, >= nc * ny).
+
+    Strip j of a contact (centre y_j = b eta_j, eta_j = -1 + (2j+1)/ny) has
+    half-length a_j = a sqrt(1 - eta_j^2) and nx elements of length
+    dx_j = 2 a_j / nx with centres x_jk = a_j t_k, t_k = 1 - (2k-1)/nx. Every
+    strip of every contact is marched together, element k by element k: the
+    strips are independent, so the inner loop over them vectorises, and with
+    several contacts in one call their strips fill the vector units instead
+    of waiting on one contact's chain of square roots and divisions (a
+    contact of 8 strips alone is bound by that latency). Mz = sum (x q - y p) dA.
+    """
+    if nx < 1 or ny < 1:
+        raise ValueError("fastsim: grid sizes nx, ny must be >= 1")
+    if not mu >= 0.0:
+        raise ValueError("fastsim: friction coefficient mu must be >= 0")
+    sy = _strip_sum(ny)
+    ns = 0                                  # strips of the contacts in touch
+    for c in range(nc):
+        ct[CT_FX, c] = 0.0
+        ct[CT_FY, c] = 0.0
+        ct[CT_MZ, c] = 0.0
+        if ct[CT_N, c] <= 0.0 or ct[CT_A, c] <= 0.0 or ct[CT_B, c] <= 0.0 or mu == 0.0:
+            continue
+        _strips(ct[CT_XI, c], ct[CT_ETA, c], ct[CT_PHI, c], ct[CT_A, c], ct[CT_B, c], ct[CT_N, c], mu,
+                ct[CT_L1, c], ct[CT_L2, c], ct[CT_L3, c], nx, ny, sy, wk, ns)
+        ns += ny
+    _march(wk, ns, nx)
+    sfx, sfy, smz = wk[_SX], wk[_SY], wk[_SM]
+    o = 0
+    for c in range(nc):
+        if ct[CT_N, c] <= 0.0 or ct[CT_A, c] <= 0.0 or ct[CT_B, c] <= 0.0 or mu == 0.0:
+            continue
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        for j in range(o, o + ny):
+            fx += sfx[j]
+            fy += sfy[j]
+            mz += smz[j]
+        ct[CT_FX, c] = fx
+        ct[CT_FY, c] = fy
+        ct[CT_MZ, c] = mz
+        o += ny
+
+
+@njit(cache=True, error_model="numpy")
 def fastsim_original_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     """Kalker's original FASTSIM update [3] (first order in the slip zone).
 
@@ -473,7 +532,7 @@ def fastsim_original_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
         return 0.0, 0.0, 0.0
     inv_nx = 1.0 / nx
     wk = np.empty((_NWK, ny))
-    gmul = _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk)
+    _strips(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, _strip_sum(ny), wk, 0)
     px, py, cx, cy, cs = wk[_PX], wk[_PY], wk[_CX], wk[_CY], wk[_CS]
     gg, ww, wa, wy = wk[_GG], wk[_WW], wk[_WA], wk[_WY]
     tiny = 1e-300   # keeps g / |p| finite when the traction is exactly zero
@@ -483,7 +542,7 @@ def fastsim_original_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     # k = 1: half a step from the leading edge x = a_j to the first centre
     t = 1.0 - inv_nx
     tm = 1.0 - 0.5 * inv_nx
-    wgt = gmul * (2 * nx - 1)
+    wgt = float(2 * nx - 1)
     for j in range(ny):
         qx = 0.5 * cx[j]
         qy = 0.5 * (cy[j] + cs[j] * tm)
@@ -499,7 +558,7 @@ def fastsim_original_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     for k in range(2, nx + 1):
         t = 1.0 - (2.0 * k - 1.0) * inv_nx
         tm = t + inv_nx                     # mid-point of the step, / a_j
-        wgt = gmul * ((2 * k - 1) * (2 * nx - 2 * k + 1))
+        wgt = float((2 * k - 1) * (2 * nx - 2 * k + 1))
         for j in range(ny):
             qx = px[j] + cx[j]              # Eq. (4): stick trial traction
             qy = py[j] + cy[j] + cs[j] * tm
@@ -543,38 +602,43 @@ def fastsim(xi, eta, phi, a, b, N, mu, G, nu, nx, ny):
     return fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny)
 
 
-@njit(cache=True, error_model="numpy")
-def fastsim_work(xi, eta, phi, a, b, N, mu, G, nu, nx, ny, wk):
-    """`fastsim` with its per-strip work array wk (FASTSIM_WORK_ROWS, >= ny)
-    given by the caller (a hot loop allocates it once, not per contact);
-    nx, ny >= 1 and mu >= 0 are the caller's to check."""
-    if N <= 0.0 or a <= 0.0 or b <= 0.0 or mu == 0.0:
-        return 0.0, 0.0, 0.0
-    C11, C22, C23 = kalker_coefficients_nb(a / b, nu)
-    L1, L2, L3 = flexibilities(a, b, G, C11, C22, C23)
-    return _fastsim_run(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny, wk)
-
-
 @njit(cache=True)
-def _bench_loop(xi, eta, phi, a, b, N, mu, G, nu, nx, ny):
+def _bench_loop(xi, eta, phi, a, b, N, mu, G, nu, nx, ny, batch):
+    """Kalker's coefficients, the flexibilities and `fastsim_batch` for every
+    contact, `batch` contacts per call."""
+    n = xi.shape[0]
+    ct = np.empty((NCT, batch))
+    wk = np.empty((_NWK, batch * ny))
     acc = 0.0
-    for i in range(xi.shape[0]):
-        fx, fy, mz = fastsim(xi[i], eta[i], phi[i], a[i], b[i], N[i], mu, G, nu, nx, ny)
-        acc += fx + fy + mz
+    for i0 in range(0, n - batch + 1, batch):
+        for c in range(batch):
+            i = i0 + c
+            C11, C22, C23 = kalker_coefficients_nb(a[i] / b[i], nu)
+            ct[CT_L1, c], ct[CT_L2, c], ct[CT_L3, c] = flexibilities(a[i], b[i], G, C11, C22, C23)
+            ct[CT_XI, c], ct[CT_ETA, c], ct[CT_PHI, c] = xi[i], eta[i], phi[i]
+            ct[CT_A, c], ct[CT_B, c], ct[CT_N, c] = a[i], b[i], N[i]
+        fastsim_batch(ct, batch, mu, nx, ny, wk)
+        for c in range(batch):
+            acc += ct[CT_FX, c] + ct[CT_FY, c] + ct[CT_MZ, c]
     return acc
 
 
-def bench_fastsim(n=100000, nx=DEFAULT_NX, ny=DEFAULT_NY, repeats=7, seed=0):
-    """Median wall time of one `fastsim` call [s] at the given grid.
+def bench_fastsim(n=100000, nx=DEFAULT_NX, ny=DEFAULT_NY, repeats=7, seed=0, batch=1):
+    """Median wall time of FASTSIM for one contact [s] at the given grid,
+    Kalker's coefficients and the flexibilities included, with `batch`
+    contacts per `fastsim_batch` call (the right-hand side passes all its
+    contacts, 4-5 on a two-axle car, in one call).
 
     Inputs are realistic for a laden freight wagon on S1002/UIC60: N 30-90 kN,
     a 4-8 mm, b 4-10 mm, creepages |xi|, |eta| up to 5e-3 (a mix of adhesion
     and saturation), |phi| up to 1 1/m, mu = 0.3, G = 8e10 Pa, nu = 0.28. A
-    numba loop over n calls is timed `repeats` times; returns the median time
-    divided by n.
+    numba loop over n contacts is timed `repeats` times; returns the median
+    time divided by n.
     """
-    if n < 1 or repeats < 1:
-        raise ValueError(f"n and repeats must be >= 1; got n={n}, repeats={repeats}")
+    if n < 1 or repeats < 1 or batch < 1 or batch > n:
+        raise ValueError(f"n and repeats must be >= 1 and batch in [1, n]; got n={n}, repeats={repeats}, "
+                         f"batch={batch}")
+    n -= n % batch
     rng = np.random.default_rng(seed)
     xi = rng.uniform(-5e-3, 5e-3, n)
     eta = rng.uniform(-5e-3, 5e-3, n)
@@ -582,10 +646,11 @@ def bench_fastsim(n=100000, nx=DEFAULT_NX, ny=DEFAULT_NY, repeats=7, seed=0):
     a = rng.uniform(4e-3, 8e-3, n)
     b = rng.uniform(4e-3, 10e-3, n)
     N = rng.uniform(3e4, 9e4, n)
-    _bench_loop(xi[:10], eta[:10], phi[:10], a[:10], b[:10], N[:10], 0.3, 8.0e10, 0.28, nx, ny)
+    m = 10 * batch
+    _bench_loop(xi[:m], eta[:m], phi[:m], a[:m], b[:m], N[:m], 0.3, 8.0e10, 0.28, nx, ny, batch)
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _bench_loop(xi, eta, phi, a, b, N, 0.3, 8.0e10, 0.28, nx, ny)
+        _bench_loop(xi, eta, phi, a, b, N, 0.3, 8.0e10, 0.28, nx, ny, batch)
         times.append(time.perf_counter() - t0)
     return float(np.median(times)) / n

@@ -46,7 +46,7 @@ from numba import njit
 
 from .state import (SPIN0, ANGLES, AUX_ADYN, AUX_AFELT, AUX_W0, AUX_YDD, B_X, B_Y, B_Z, B_ROLL, B_PITCH, B_YAW, NAUX, NQ,
                     NW, NY, TRK0, TRK_STRIDE, TRK_Y, TRK_Z, W_Q, W_Y, WS0, WS_ROLL, WS_STRIDE, WS_Y, WS_YAW, WS_Z)
-from .vehicle import P_HCG, P_R0, P_S0, P_V, WK_FLAG, WK_SIZE, accelerations
+from .vehicle import P_HCG, P_R0, P_S0, P_V, WK_FLAG, accelerations, work_size
 
 __all__ = ["ros2", "fd_jacobian", "lu", "lu_solve", "QF_REL", "QF_FELT", "QF_IMPULSE", "QF_T", "QF_NJAC",
            "QF_NREJ", "QF_DYN", "NQF", "STATUS_CODES", "INFO_DERAIL", "INFO_CLIMB"]
@@ -69,7 +69,7 @@ INFO_CLIMB = 200   # info[0] = INFO_CLIMB + wheel: Y/Q beyond Nadal's limit too 
 
 
 # ----------------------------------------------------------- linear algebra
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def lu(M, piv):
     """In-place LU with partial pivoting; returns 1 if singular."""
     n = M.shape[0]
@@ -98,7 +98,7 @@ def lu(M, piv):
     return 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def lu_solve(M, piv, b):
     """Solve in place with the factors of `lu`."""
     n = M.shape[0]
@@ -134,7 +134,7 @@ _ROW_SIDE = np.array([-1] * WS0 + [0] * WS_STRIDE + [1] * WS_STRIDE + [0] * TRK_
                      dtype=np.int64)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk, fresh=False):
     """Forward-difference Jacobian of the accelerations J (NQ, NY) at (t, y),
     f0 = dy/dt there. fresh: the work array wk already holds the contact
@@ -192,7 +192,7 @@ def fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk, fresh=False):
     wk[WK_FLAG] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _build_W(J, h, M, piv):
     gh = GAMMA * h
     for i in range(NQ):
@@ -202,7 +202,7 @@ def _build_W(J, h, M, piv):
     return lu(M, piv)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _solve_W(J, h, M, piv, f, k, tmp):
     """k = W^-1 f with W = I - gamma h [[0, I], [Kq, Cu]] (R4)."""
     gh = GAMMA * h
@@ -218,7 +218,7 @@ def _solve_W(J, h, M, piv, f, k, tmp):
 
 
 # ------------------------------------------------------------ step pieces
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _seg_integral(sa, sb, fa, fb, lo, hi):
     """Trapezoid integral of the linear interpolant over [sa, sb] cut to [lo, hi]."""
     if sb <= lo or sa >= hi or sb <= sa:
@@ -232,7 +232,7 @@ def _seg_integral(sa, sb, fa, fb, lo, hi):
     return 0.5 * (ga + gb) * (b - a)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _check_state(y, aux, limits, climb_t, h, info):
     """0 ok, 1 diverged, 2 derailed. info[0] = which quantity, info[1] = value."""
     yq_lim, t_lim, y_der, y_div, a_div, y_ref = limits
@@ -265,7 +265,7 @@ def _check_state(y, aux, limits, climb_t, h, info):
     return 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rot_back(dth, phi, x, y_, z):
     """Q^T (x, y, z): Q the rotation by dth [rad] about the frame axis
     a = (0, cos phi, -sin phi) (the pitch axis of R = Rz Ry(theta) Rx(phi) in
@@ -277,7 +277,7 @@ def _rot_back(dth, phi, x, y_, z):
     return x * c - cx * s, y_ * c - cy * s + ay * d, z * c - cz * s + az * d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _pitch_jump(y, b, dth, phi, p):
     """The relative state of frame b's bodies (0 body, 1 / 2 leading /
     trailing wheelset with its track mass) after its frame's pitch jumps by
@@ -316,7 +316,7 @@ def _pitch_jump(y, b, dth, phi, p):
     y[NQ + to + TRK_Y], y[NQ + to + TRK_Z] = y_, z
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _kink_jump(y, b, dwx, dwy, dwz, p):
     """Relative velocities after the jump (dwx, dwy, dwz) [rad/s] of the
     angular velocity of frame b (0 body, 1 leading, 2 trailing wheelset with
@@ -349,7 +349,7 @@ def _kink_jump(y, b, dwx, dwy, dwz, p):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _error_norm(y, k1, k2, h, atol_q, atol_u, rtol, ew):
     """(max scaled error of 0.5 h |k1 + k2| (R5), the state component that holds it)."""
     err = 0.0
@@ -396,7 +396,7 @@ def ros2(y, t_end, model, ctl, events, window, limits, store, outs):
     tmp = np.zeros(NQ)
     aux = np.zeros(NAUX)
     aux1 = np.zeros(NAUX)
-    wk = np.zeros(WK_SIZE)
+    wk = np.zeros(work_size(p))
     J = np.zeros((NQ, n))
     M = np.zeros((NQ, NQ))
     piv = np.zeros(NQ, dtype=np.int64)

@@ -26,7 +26,7 @@ from .contact import NCF, NS, F_GAP, F_R, OUT_DZ, contact_lookup, pack_contact, 
 from .integrator import fd_jacobian
 from .state import B_Z, NAUX, NQ, NY, SPIN0, TRK0, TRK_STRIDE, TRK_Z, WS0, WS_STRIDE, WS_Z
 from .track import geometry_table, straight_route
-from .vehicle import WK_SIZE, TrackParams, VehicleParams, accelerations, pack_params
+from .vehicle import TrackParams, VehicleParams, accelerations, pack_params, work_size
 
 __all__ = ["SolverParams", "System", "Prepared", "static_equilibrium", "KINKS", "TREAD_CONTACT"]
 
@@ -138,7 +138,7 @@ class Prepared:
         """(dy/dt (NY,), aux (NAUX,), bad) at time t [s] and state y (tcsim.state); bad != 0: non-finite."""
         f = np.zeros(NY)
         aux = np.zeros(NAUX)
-        wk = np.zeros(WK_SIZE)
+        wk = np.zeros(work_size(self.p))
         bad = accelerations(t, np.asarray(y, dtype=float), self.p, self.fdata, self.fs0, self.fds, self.gdata,
                             self.ctab, f, aux, wk)
         return f, aux, bad
@@ -148,7 +148,7 @@ class Prepared:
         y = np.asarray(y, dtype=float)
         f0, _, _ = self.rhs(t, y)
         J = np.zeros((NQ, NY))
-        fd_jacobian(t, y, f0, self.arrays, J, np.zeros(NY), np.zeros(NY), np.zeros(NAUX), np.zeros(WK_SIZE))
+        fd_jacobian(t, y, f0, self.arrays, J, np.zeros(NY), np.zeros(NY), np.zeros(NAUX), np.zeros(work_size(self.p)))
         return J
 
 

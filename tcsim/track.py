@@ -109,7 +109,7 @@ def grid_cell(x, x0, dx, n):
     return j, u - j
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def interp_row(data, s0, ds, s, out):
     """Linear interpolation of one FrameTable row at arc length s into `out`
     (clamped to the table's ends)."""

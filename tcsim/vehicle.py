@@ -44,7 +44,8 @@ from numba import njit
 from .constants import GRAVITY
 from .contact import (F_A, F_B, F_DELTA, F_GAP, F_R, F_YW, NCF, NS, OUT_DZ, OUT_ROLL, contact_lookup,
                       slot_offset)
-from .creep import FASTSIM_WORK_ROWS, fastsim_work, kalker_coefficients_nb
+from .creep import (CT_A, CT_B, CT_ETA, CT_FX, CT_FY, CT_L1, CT_L2, CT_L3, CT_MZ, CT_N, CT_PHI, CT_XI,
+                    FASTSIM_WORK_ROWS, NCT, fastsim_batch, flexibilities, kalker_coefficients_nb)
 from .hertz import contact_modulus, hertz_contact_nb
 from .state import (SPIN0, W_TORQUE, AUX_ADYN, AUX_AFELT, AUX_AFELT_BODY, AUX_W0, AUX_YDD, B_PITCH, B_ROLL, B_X, B_Y, B_YAW, B_Z, BODY,
                     NAUX, NQ, NW, NY, TRK0, TRK_STRIDE, TRK_Y, TRK_Z, W_ACTIVE, W_ETA, W_FX, W_FY, W_N, W_Q,
@@ -54,7 +55,7 @@ from .track import (COL_A0X, COL_A0Y, COL_A0Z, COL_EX, COL_EY, COL_EZ, COL_GX, C
 
 __all__ = [
     "BodyParams", "WheelsetParams", "SuspensionParams", "VehicleParams", "TrackParams",
-    "WK_SIZE", "WK_FLAG", "WK_SPIN", "pack_params", "accelerations", "approach", "ConeContactTable",
+    "work_size", "WK_FLAG", "WK_SPIN", "pack_params", "accelerations", "approach", "ConeContactTable",
     "P_V", "P_S0", "P_HCG", "P_R0",
 ]
 
@@ -247,11 +248,23 @@ WK_COUT = WK_GEO + NGEO          # contact-table look-up (NCF, tcsim.contact)
 WK_ACC = WK_COUT + NCF           # force accumulators (NACC, ACC_* below)
 WK_SPIN = WK_ACC + NACC            # spin Omega of each wheelset relative to its frame [rad/s] (2)
 WK_TSPIN = WK_SPIN + 2           # torque of the contact forces about each axle [N m] (2)
-WK_CS = WK_TSPIN + 2             # scratch of the active contacts of one wheelset (2 NS contacts x CSW)
-CSW = 23                         # values per active contact (CS_* below)
-WK_CC = WK_CS + 2 * NS * CSW     # contact contributions to acc[ACC_WS0:NACC] of the last full evaluation
+NCMAX = 4 * NS                   # most active contacts: two wheelsets, two wheels, NS candidates each
+WK_CS = WK_TSPIN + 2             # scratch of the active contacts of both wheelsets (NCMAX contacts x CSW)
+CSW = 24                         # values per active contact (CS_* below)
+WK_CT = WK_CS + NCMAX * CSW      # their FASTSIM inputs and results (tcsim.creep NCT rows x NCMAX contacts)
+WK_CC = WK_CT + NCT * NCMAX      # contact contributions to acc[ACC_WS0:NACC] of the last full evaluation
 WK_FLAG = WK_CC + NCC            # 1: reuse them (a state change that leaves the contacts alone, e.g. body DOFs)
-WK_SIZE = WK_FLAG + 1            # length of the work array
+WK_FSW = WK_FLAG + 1             # FASTSIM's strips (tcsim.creep FASTSIM_WORK_ROWS rows x NCMAX ny), to the end:
+                                 # the work array's length depends on the grid, `work_size`
+
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def work_size(p):
+    """Length of the work array of `accelerations` for the parameters p
+    (`pack_params`; the strips of its FASTSIM grid)."""
+    return WK_FSW + FASTSIM_WORK_ROWS * NCMAX * int(p[P_NY])
+
 
 # per active contact (cs[o + CS_*], o = contact number x CSW)
 CS_N, CS_A, CS_B, CS_R = 0, 1, 2, 3   # normal force [N], semi-axes a, b [m], rolling radius [m]
@@ -262,6 +275,7 @@ CS_T2 = 13                       # contact-plane lateral axis (3)
 CS_VS = 16                       # slip velocity without the spin (3) [m/s]
 CS_VOM = 19                      # slip velocity per unit spin Omega (3) [m]
 CS_WHEEL = 22                    # wheel: 0 left, 1 right
+CS_K = 23                        # wheelset: 0 leading, 1 trailing
 
 
 class ConeContactTable:
@@ -306,12 +320,12 @@ class ConeContactTable:
 
 
 # ------------------------------------------------------- right-hand side
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
 def approach(gap, cd, sd, sw, r, yw, dzc, dphi, cr, sr):
     """Normal elastic approach [m] (> 0: compressed) of a contact candidate
     (D8). The wheelset deviates from the table's rigid pose (roll phi_t,
@@ -333,7 +347,7 @@ def approach(gap, cd, sd, sw, r, yw, dzc, dphi, cr, sr):
 # numba keeps them in registers only inside one function; every index into
 # the state, the outputs, the tables and the work array goes through the
 # named layouts of tcsim.state, tcsim.track, tcsim.contact and this module.
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     """Right-hand side dy/dt of the 36 first-order equations (allocation free).
 
@@ -350,10 +364,12 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
         accelerations, per-wheel Q, Y [N], creepages (of the wheel's most
         loaded contact), creep forces Fx, Fy [N] (contact-plane, summed over
         the wheel's contacts), total normal force [N], number of active contacts.
-    wk : work array (>= WK_SIZE,).
+    wk : work array (>= `work_size`(p),).
 
     Returns 0 (ok) or 1 (a non-finite value met).
     """
+    if wk.shape[0] < work_size(p):
+        raise ValueError("accelerations: the work array is shorter than work_size(p)")
     v = p[P_V]
     a = p[P_A]
     sb = p[P_S0] + v * t
@@ -479,10 +495,10 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     Om0 = v / r0  # prescribed spin relative to the frame (D9)
     free_roll = 0.5 < p[P_SPIN] < 1.5
     spin_dof = p[P_SPIN] > 1.5
-    cs = wk[WK_CS:WK_CS + 2 * NS * CSW]   # active contacts of one wheelset
+    cs = wk[WK_CS:WK_CS + NCMAX * CSW]    # the active contacts of both wheelsets
+    ct = wk[WK_CT:WK_CT + NCT * NCMAX].reshape((NCT, NCMAX))   # their FASTSIM inputs and forces
     cc = wk[WK_CC:WK_CC + NCC]
     reuse = wk[WK_FLAG] > 0.5
-    fwk = np.empty((FASTSIM_WORK_ROWS, ny if creep_on and not reuse else 1))   # FASTSIM's strips, once per call
     ok = 0
     if reuse:
         # the contact forces depend on the wheelset and track states and t
@@ -492,6 +508,7 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     else:
         for i in range(NCC):
             cc[i] = acc[ACC_WS0 + i]
+    nc = 0                                  # active contacts so far, leading wheelset first
     for k in range(2):
         if reuse:
             break
@@ -510,7 +527,7 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
         zrel = wz - zt
         eax, eay, eaz = -wpsi, 1.0, wphi  # axle direction (small angles)
         # --- geometry, normal force and spin-free slip of every active candidate
-        nc = 0
+        nc0 = nc
         for wi in range(2):
             sw = 1.0 if wi == 0 else -1.0
             for c in range(NS):
@@ -554,85 +571,108 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
                 cs[o + CS_VS + 2] = c1[2] + vz + c2[2] - vzt
                 cs[o + CS_VOM], cs[o + CS_VOM + 1], cs[o + CS_VOM + 2] = c3[0], c3[1], c3[2]
                 cs[o + CS_WHEEL] = wi
+                cs[o + CS_K] = k
                 nc += 1
+        # --- Kalker's coefficients (FASTSIM's flexibilities, the free-rolling spin's weights)
         Om = Om0 + y[NQ + SPIN0 + k] if spin_dof else Om0
-        if free_roll:
-            # (D9a) quasi-static spin of an unbraked axle: sum_i f11_i xi_i r_i = 0
-            # with xi_i = (A_i + Om B_i) / v linear in Om, f11_i = G a_i b_i C11_i
-            swa = 0.0
-            swb = 0.0
-            for j in range(nc):
-                o = j * CSW
+        swa = 0.0
+        swb = 0.0
+        for j in range(nc0, nc):
+            if not (creep_on or free_roll):
+                break
+            o = j * CSW
+            ae, be = cs[o + CS_A], cs[o + CS_B]
+            C11, C22, C23 = kalker_coefficients_nb(ae / be, nu)
+            ct[CT_L1, j], ct[CT_L2, j], ct[CT_L3, j] = flexibilities(ae, be, G, C11, C22, C23)
+            if free_roll:
+                # (D9a) quasi-static spin of an unbraked axle: sum_i f11_i xi_i r_i = 0
+                # with xi_i = (A_i + Om B_i) / v linear in Om, f11_i = G a_i b_i C11_i
                 Ai = (cs[o + CS_VS] * cs[o + CS_T1] + cs[o + CS_VS + 1] * cs[o + CS_T1 + 1]
                       + cs[o + CS_VS + 2] * cs[o + CS_T1 + 2])
                 Bi = (cs[o + CS_VOM] * cs[o + CS_T1] + cs[o + CS_VOM + 1] * cs[o + CS_T1 + 1]
                       + cs[o + CS_VOM + 2] * cs[o + CS_T1 + 2])
-                ae, be = cs[o + CS_A], cs[o + CS_B]
-                c11 = kalker_coefficients_nb(ae / be, nu)[0]
-                wgt = ae * be * c11 * cs[o + CS_R]          # f11_i r_i / G
+                wgt = ae * be * C11 * cs[o + CS_R]          # f11_i r_i / G
                 swa += wgt * Ai
                 swb += wgt * Bi
-            if swb < 0.0:
-                Om = -swa / swb
+        if free_roll and swb < 0.0:
+            Om = -swa / swb
+        wk[WK_SPIN + k] = Om
+        # --- creepages (D12)
         Wx, Wy, Wz = owx + vphi + Om * eax, owy + Om * eay, owz + vpsi + Om * eaz
-        nbest0 = -1.0
-        nbest1 = -1.0
-        aw = ACC_WS0 + ACC_WS_STRIDE * k
-        t_axle = 0.0
-        for j in range(nc):
+        for j in range(nc0, nc):
             o = j * CSW
-            N, ae, be = cs[o + CS_N], cs[o + CS_A], cs[o + CS_B]
             nxv, nyv, nzv = cs[o + CS_NRM], cs[o + CS_NRM + 1], cs[o + CS_NRM + 2]
-            rhx, rhy, rhz = cs[o + CS_RH], cs[o + CS_RH + 1], cs[o + CS_RH + 2]
-            t1x, t1y, t1z = cs[o + CS_T1], cs[o + CS_T1 + 1], cs[o + CS_T1 + 2]
-            t2x, t2y, t2z = cs[o + CS_T2], cs[o + CS_T2 + 1], cs[o + CS_T2 + 2]
             svx = cs[o + CS_VS] + Om * cs[o + CS_VOM]
             svy = cs[o + CS_VS + 1] + Om * cs[o + CS_VOM + 1]
             svz = cs[o + CS_VS + 2] + Om * cs[o + CS_VOM + 2]
-            wi = int(cs[o + CS_WHEEL])
-            sw = 1.0 if wi == 0 else -1.0
-            ib = AUX_W0 + NW * (2 * k + wi)
-            xi = (svx * t1x + svy * t1y + svz * t1z) / v
-            eta = (svx * t2x + svy * t2y + svz * t2z) / v
-            spin = (Wx * nxv + Wy * nyv + Wz * nzv) / v
-            Fx = 0.0
-            Fy = 0.0
-            Mz = 0.0
-            if creep_on:
-                Fx, Fy, Mz = fastsim_work(xi, eta, spin, ae, be, N, mu, G, nu, nx, ny, fwk)   # (D13)
-            FX = N * nxv + Fx * t1x + Fy * t2x
-            FY = N * nyv + Fx * t1y + Fy * t2y
-            FZ = N * nzv + Fx * t1z + Fy * t2z
-            mx, my, mz = _cross(rhx, rhy, rhz, FX, FY, FZ)
-            acc[aw] += FX
-            acc[aw + 1] += FY
-            acc[aw + 2] += FZ
-            acc[aw + 3] += mx + Mz * nxv
-            acc[aw + 4] += my + Mz * nyv
-            acc[aw + 5] += mz + Mz * nzv
-            acc[ACC_TRK0 + 2 * k] -= FY
-            acc[ACC_TRK0 + 2 * k + 1] -= FZ
-            aux[ib + W_Q] += FZ
-            aux[ib + W_Y] += -sw * FY
-            aux[ib + W_N] += N
-            aux[ib + W_ACTIVE] += 1.0
-            aux[ib + W_FX] += Fx        # creep forces: sum over the wheel's contacts
-            aux[ib + W_FY] += Fy
-            # torque about the axle e_a of the creep forces (and of all the contact forces)
-            cmx, cmy, cmz = _cross(rhx, rhy, rhz, Fx * t1x + Fy * t2x, Fx * t1y + Fy * t2y, Fx * t1z + Fy * t2z)
-            aux[ib + W_TORQUE] += (cmx + Mz * nxv) * eax + (cmy + Mz * nyv) * eay + (cmz + Mz * nzv) * eaz
-            t_axle += (mx + Mz * nxv) * eax + (my + Mz * nyv) * eay + (mz + Mz * nzv) * eaz
-            nb = nbest0 if wi == 0 else nbest1
-            if N > nb:                  # creepages: of the most loaded contact
-                if wi == 0:
-                    nbest0 = N
-                else:
-                    nbest1 = N
-                aux[ib + W_XI] = xi
-                aux[ib + W_ETA] = eta
-                aux[ib + W_SPIN] = spin
-        wk[WK_SPIN + k] = Om
-        wk[WK_TSPIN + k] = t_axle
+            ct[CT_XI, j] = (svx * cs[o + CS_T1] + svy * cs[o + CS_T1 + 1] + svz * cs[o + CS_T1 + 2]) / v
+            ct[CT_ETA, j] = (svx * cs[o + CS_T2] + svy * cs[o + CS_T2 + 1] + svz * cs[o + CS_T2 + 2]) / v
+            ct[CT_PHI, j] = (Wx * nxv + Wy * nyv + Wz * nzv) / v
+            ct[CT_A, j], ct[CT_B, j], ct[CT_N, j] = cs[o + CS_A], cs[o + CS_B], cs[o + CS_N]
+    # --- creep forces of every contact in one FASTSIM call (D13)
+    if creep_on and not reuse:
+        ncol = NCMAX * ny
+        strips = wk[WK_FSW:WK_FSW + FASTSIM_WORK_ROWS * ncol].reshape((FASTSIM_WORK_ROWS, ncol))
+        fastsim_batch(ct, nc, mu, nx, ny, strips)
+    # --- the contact forces on the wheelsets and the track masses
+    nbest0 = -1.0
+    nbest1 = -1.0
+    if not reuse:
+        wk[WK_TSPIN] = 0.0              # (a reused evaluation keeps the last full one's)
+        wk[WK_TSPIN + 1] = 0.0
+    for j in range(nc):
+        o = j * CSW
+        k = int(cs[o + CS_K])
+        if j > 0 and k != int(cs[o - CSW + CS_K]):
+            nbest0 = -1.0               # the trailing wheelset's first contact
+            nbest1 = -1.0
+        N = cs[o + CS_N]
+        nxv, nyv, nzv = cs[o + CS_NRM], cs[o + CS_NRM + 1], cs[o + CS_NRM + 2]
+        rhx, rhy, rhz = cs[o + CS_RH], cs[o + CS_RH + 1], cs[o + CS_RH + 2]
+        t1x, t1y, t1z = cs[o + CS_T1], cs[o + CS_T1 + 1], cs[o + CS_T1 + 2]
+        t2x, t2y, t2z = cs[o + CS_T2], cs[o + CS_T2 + 1], cs[o + CS_T2 + 2]
+        wpsi, wphi = y[WS0 + WS_STRIDE * k + WS_YAW], y[WS0 + WS_STRIDE * k + WS_ROLL]
+        eax, eay, eaz = -wpsi, 1.0, wphi  # axle direction (small angles)
+        wi = int(cs[o + CS_WHEEL])
+        sw = 1.0 if wi == 0 else -1.0
+        ib = AUX_W0 + NW * (2 * k + wi)
+        aw = ACC_WS0 + ACC_WS_STRIDE * k
+        Fx = 0.0
+        Fy = 0.0
+        Mz = 0.0
+        if creep_on:
+            Fx, Fy, Mz = ct[CT_FX, j], ct[CT_FY, j], ct[CT_MZ, j]
+        FX = N * nxv + Fx * t1x + Fy * t2x
+        FY = N * nyv + Fx * t1y + Fy * t2y
+        FZ = N * nzv + Fx * t1z + Fy * t2z
+        mx, my, mz = _cross(rhx, rhy, rhz, FX, FY, FZ)
+        acc[aw] += FX
+        acc[aw + 1] += FY
+        acc[aw + 2] += FZ
+        acc[aw + 3] += mx + Mz * nxv
+        acc[aw + 4] += my + Mz * nyv
+        acc[aw + 5] += mz + Mz * nzv
+        acc[ACC_TRK0 + 2 * k] -= FY
+        acc[ACC_TRK0 + 2 * k + 1] -= FZ
+        aux[ib + W_Q] += FZ
+        aux[ib + W_Y] += -sw * FY
+        aux[ib + W_N] += N
+        aux[ib + W_ACTIVE] += 1.0
+        aux[ib + W_FX] += Fx        # creep forces: sum over the wheel's contacts
+        aux[ib + W_FY] += Fy
+        # torque about the axle e_a of the creep forces (and of all the contact forces)
+        cmx, cmy, cmz = _cross(rhx, rhy, rhz, Fx * t1x + Fy * t2x, Fx * t1y + Fy * t2y, Fx * t1z + Fy * t2z)
+        aux[ib + W_TORQUE] += (cmx + Mz * nxv) * eax + (cmy + Mz * nyv) * eay + (cmz + Mz * nzv) * eaz
+        wk[WK_TSPIN + k] += (mx + Mz * nxv) * eax + (my + Mz * nyv) * eay + (mz + Mz * nzv) * eaz
+        nb = nbest0 if wi == 0 else nbest1
+        if N > nb:                  # creepages: of the most loaded contact
+            if wi == 0:
+                nbest0 = N
+            else:
+                nbest1 = N
+            aux[ib + W_XI] = ct[CT_XI, j]
+            aux[ib + W_ETA] = ct[CT_ETA, j]
+            aux[ib + W_SPIN] = ct[CT_PHI, j]
     if not reuse:
         for i in range(NCC):
             cc[i] = acc[ACC_WS0 + i] - cc[i]

@@ -12,8 +12,20 @@ from tcsim.creep import (
     KALKER_NU,
     KALKER_TABLE_A_GT_B,
     KALKER_TABLE_A_LT_B,
+    CT_A,
+    CT_B,
+    CT_ETA,
+    CT_FX,
+    CT_L1,
+    CT_MZ,
+    CT_N,
+    CT_PHI,
+    CT_XI,
+    FASTSIM_WORK_ROWS,
+    NCT,
     bench_fastsim,
     fastsim,
+    fastsim_batch,
     fastsim_L,
     fastsim_original_L,
     flexibilities,
@@ -220,6 +232,44 @@ def test_pure_longitudinal_identical_in_both_schemes():
         assert_allclose(fastsim_L(xi, 0, 0, a, b, N, MU, *L, NX, NY),
                         fastsim_original_L(xi, 0, 0, a, b, N, MU, *L, NX, NY),
                         rtol=1e-12, atol=1e-9)
+
+
+def test_batch_equals_each_contact_alone():
+    """Every contact of one batched call gets the forces it gets alone (its
+    strips do not mix with its neighbours'), contacts out of touch get zero
+    and leave the others alone, and a pure longitudinal creepage matches the
+    separately coded original scheme."""
+    rng = np.random.default_rng(3)
+    nc = 9
+    ct = np.full((NCT, nc), np.nan)
+    ct[CT_XI] = rng.uniform(-4e-3, 4e-3, nc)
+    ct[CT_ETA] = rng.uniform(-4e-3, 4e-3, nc)
+    ct[CT_PHI] = rng.uniform(-1.0, 1.0, nc)
+    ct[CT_A] = rng.uniform(3e-3, 9e-3, nc)
+    ct[CT_B] = rng.uniform(3e-3, 11e-3, nc)
+    ct[CT_N] = rng.uniform(2e4, 9e4, nc)
+    ct[CT_N, 2] = 0.0                       # out of touch
+    ct[CT_ETA, 5] = ct[CT_PHI, 5] = 0.0      # pure longitudinal
+    for c in range(nc):
+        C = kalker_coefficients_nb(ct[CT_A, c] / ct[CT_B, c], NU)
+        ct[CT_L1:CT_L1 + 3, c] = flexibilities(ct[CT_A, c], ct[CT_B, c], G, *C)
+    for nx, ny in ((NX, NY), (5, 11)):
+        out = ct.copy()
+        fastsim_batch(out, nc, MU, nx, ny, np.full((FASTSIM_WORK_ROWS, nc * ny), np.nan))
+        for c in range(nc):
+            alone = fastsim_L(ct[CT_XI, c], ct[CT_ETA, c], ct[CT_PHI, c], ct[CT_A, c], ct[CT_B, c], ct[CT_N, c],
+                              MU, *ct[CT_L1:CT_L1 + 3, c], nx, ny)
+            assert_allclose(out[CT_FX:CT_MZ + 1, c], alone, rtol=1e-12, atol=1e-9)
+        assert np.all(out[CT_FX:CT_MZ + 1, 2] == 0.0)
+        assert abs(out[CT_FX, 0]) > 100.0
+        orig = fastsim_original_L(ct[CT_XI, 5], 0.0, 0.0, ct[CT_A, 5], ct[CT_B, 5], ct[CT_N, 5], MU,
+                                  *ct[CT_L1:CT_L1 + 3, 5], nx, ny)
+        assert_allclose(out[CT_FX:CT_MZ + 1, 5], orig, rtol=1e-12, atol=1e-9)
+    frictionless = ct.copy()
+    fastsim_batch(frictionless, nc, 0.0, NX, NY, np.empty((FASTSIM_WORK_ROWS, nc * NY)))
+    assert np.all(frictionless[CT_FX:CT_MZ + 1] == 0.0)
+    with pytest.raises(ValueError, match="grid"):
+        fastsim_batch(ct.copy(), nc, MU, NX, 0, np.empty((FASTSIM_WORK_ROWS, nc * NY)))
 
 
 def test_no_contact_and_bad_input():

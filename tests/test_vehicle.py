@@ -14,7 +14,8 @@ from tcsim.simulate import simulate
 from tcsim.state import AUX_W0, NQ, NW, W_ACTIVE, W_FX, W_FY, W_Q, W_TORQUE, W_XI, WS_ROLL, WS_Y, WS_Z, ws
 from tcsim.system import static_equilibrium
 from tcsim.track import curve_route, straight_route
-from tcsim.vehicle import ConeContactTable, VehicleParams
+from tcsim.creep import FASTSIM_WORK_ROWS
+from tcsim.vehicle import NCMAX, ConeContactTable, VehicleParams, accelerations, work_size
 
 
 @lru_cache(maxsize=None)
@@ -38,6 +39,23 @@ def test_conf_builds_frozen_dataclasses():
     with pytest.raises(dc.FrozenInstanceError):
         veh.body.mass = 1.0
     assert veh.static_wheel_load() == pytest.approx(55426.5)
+
+
+def test_work_array_follows_the_fastsim_grid():
+    """The right-hand side's work array holds FASTSIM's strips of every contact
+    (`work_size`): a finer grid gets a longer one and its own equilibrium, and
+    a work array too short for the grid is refused instead of overrun."""
+    base = defaults()
+    fine = base.with_solver(fastsim_nx=12, fastsim_ny=16)
+    y = static_equilibrium(fine, 24.26)
+    prep = fine.prepare(straight_route(40.0), 24.26, s_start=10.0, s_max=30.0)
+    p0 = base.prepare(straight_route(40.0), 24.26, s_start=10.0, s_max=30.0).p
+    assert work_size(prep.p) - work_size(p0) == FASTSIM_WORK_ROWS * NCMAX * (16 - base.solver.fastsim_ny)
+    f, aux, bad = prep.rhs(0.0, y)
+    assert bad == 0 and np.max(np.abs(f[NQ:])) < 1e-6
+    np.testing.assert_allclose(_wheels(aux, W_Q).sum(), 4 * fine.vehicle.static_wheel_load(), rtol=1e-9)
+    with pytest.raises(ValueError, match="work_size"):
+        accelerations(0.0, y, *prep.arrays[:6], np.zeros_like(f), np.zeros_like(aux), np.zeros(work_size(prep.p) - 1))
 
 
 @pytest.mark.parametrize("tread", ["single", "multi"])
