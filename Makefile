@@ -36,9 +36,10 @@ quick: $(STAMP)
 	$(MAKE) all QUICK=1
 
 # two pytest-xdist workers (the machine's two cores); the kernels are compiled once before they start
-# (tests/conftest.py)
+# (tests/conftest.py); worksteal: each worker takes a contiguous half and an idle one steals from the
+# other's remainder (a module's tests, and so its module fixtures, mostly stay on one worker)
 test: $(STAMP)
-	$(VPY) -m pytest -q -n 2
+	$(VPY) -m pytest -q -n 2 --dist worksteal
 
 bench: $(STAMP)
 	$(VPY) -m pipeline.bench
