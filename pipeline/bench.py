@@ -83,7 +83,7 @@ def _lu_loop(n, J, M, piv, b):
 @njit(cache=True)
 def _jac_loop(n, t, y, f0, model, J, ytmp, ftmp, aux, wk):
     for _ in range(n):
-        fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk)
+        fd_jacobian(t, y, f0, model, J, ytmp, ftmp, aux, wk, False)
     return J[0, 0]
 
 

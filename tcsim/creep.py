@@ -486,7 +486,7 @@ def fastsim_batch(ct, nc, mu, nx, ny, wk):
     if not mu >= 0.0:
         raise ValueError("fastsim: friction coefficient mu must be >= 0")
     sy = _strip_sum(ny)
-    ns = 0                                  # strips of the contacts in touch
+    ns = np.int64(0)                        # strips of the contacts in touch (np.int64: see `accelerations`)
     for c in range(nc):
         ct[CT_FX, c] = 0.0
         ct[CT_FY, c] = 0.0

@@ -148,7 +148,8 @@ class Prepared:
         y = np.asarray(y, dtype=float)
         f0, _, _ = self.rhs(t, y)
         J = np.zeros((NQ, NY))
-        fd_jacobian(t, y, f0, self.arrays, J, np.zeros(NY), np.zeros(NY), np.zeros(NAUX), np.zeros(work_size(self.p)))
+        fd_jacobian(t, y, f0, self.arrays, J, np.zeros(NY), np.zeros(NY), np.zeros(NAUX), np.zeros(work_size(self.p)),
+                    False)   # fresh given: the integrator's own signature, no second compile
         return J
 
 

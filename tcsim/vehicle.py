@@ -508,7 +508,8 @@ def accelerations(t, y, p, fdata, fs0, fds, gdata, ctab, dydt, aux, wk):
     else:
         for i in range(NCC):
             cc[i] = acc[ACC_WS0 + i]
-    nc = 0                                  # active contacts so far, leading wheelset first
+    nc = np.int64(0)                        # active contacts so far, leading wheelset first (np.int64:
+                                            # a literal 0 would compile fastsim_batch a second time)
     for k in range(2):
         if reuse:
             break
