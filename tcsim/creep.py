@@ -392,7 +392,7 @@ def fastsim_L(xi, eta, phi, a, b, N, mu, L1, L2, L3, nx, ny):
     ct[CT_XI, 0], ct[CT_ETA, 0], ct[CT_PHI, 0] = xi, eta, phi
     ct[CT_A, 0], ct[CT_B, 0], ct[CT_N, 0] = a, b, N
     ct[CT_L1, 0], ct[CT_L2, 0], ct[CT_L3, 0] = L1, L2, L3
-    fastsim_batch(ct, 1, mu, nx, ny, np.empty((_NWK, max(ny, 1))))
+    fastsim_batch(ct, np.int64(1), mu, nx, ny, np.empty((_NWK, max(ny, 1))))
     return ct[CT_FX, 0], ct[CT_FY, 0], ct[CT_MZ, 0]
 
 

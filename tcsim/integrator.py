@@ -69,6 +69,9 @@ INFO_CLIMB = 200   # info[0] = INFO_CLIMB + wheel: Y/Q beyond Nadal's limit too 
 
 
 # ----------------------------------------------------------- linear algebra
+# _nrt=False (here, in the right-hand side and in its look-up and FASTSIM kernels): these kernels
+# allocate nothing, so they skip numba's reference counting of every array they receive
+# (10 % of a simulation before; docs/performance.md). `ros2` allocates its work arrays and keeps it.
 @njit(cache=True, error_model="numpy", _nrt=False)
 def lu(M, piv):
     """In-place LU with partial pivoting; returns 1 if singular."""

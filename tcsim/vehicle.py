@@ -258,7 +258,6 @@ WK_FSW = WK_FLAG + 1             # FASTSIM's strips (tcsim.creep FASTSIM_WORK_RO
                                  # the work array's length depends on the grid, `work_size`
 
 
-
 @njit(cache=True, error_model="numpy", _nrt=False)
 def work_size(p):
     """Length of the work array of `accelerations` for the parameters p
