@@ -460,6 +460,13 @@ def _march(wk, ns, nx):
         wprev = wgt
 
 
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def _in_touch(ct, c, mu):
+    """Contact c of the contact array has tangential forces: none of N, a, b is <= 0 and mu != 0 (a
+    non-finite value goes through, so that the state checks see it)."""
+    return not (ct[CT_N, c] <= 0.0 or ct[CT_A, c] <= 0.0 or ct[CT_B, c] <= 0.0 or mu == 0.0)
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def fastsim_batch(ct, nc, mu, nx, ny, wk):
     """FASTSIM with the slip update (6) for the first nc contacts of ct at once.
@@ -491,7 +498,7 @@ def fastsim_batch(ct, nc, mu, nx, ny, wk):
         ct[CT_FX, c] = 0.0
         ct[CT_FY, c] = 0.0
         ct[CT_MZ, c] = 0.0
-        if ct[CT_N, c] <= 0.0 or ct[CT_A, c] <= 0.0 or ct[CT_B, c] <= 0.0 or mu == 0.0:
+        if not _in_touch(ct, c, mu):
             continue
         _strips(ct[CT_XI, c], ct[CT_ETA, c], ct[CT_PHI, c], ct[CT_A, c], ct[CT_B, c], ct[CT_N, c], mu,
                 ct[CT_L1, c], ct[CT_L2, c], ct[CT_L3, c], nx, ny, sy, wk, ns)
@@ -500,7 +507,7 @@ def fastsim_batch(ct, nc, mu, nx, ny, wk):
     sfx, sfy, smz = wk[_SX], wk[_SY], wk[_SM]
     o = 0
     for c in range(nc):
-        if ct[CT_N, c] <= 0.0 or ct[CT_A, c] <= 0.0 or ct[CT_B, c] <= 0.0 or mu == 0.0:
+        if not _in_touch(ct, c, mu):
             continue
         fx = 0.0
         fy = 0.0
