@@ -5,7 +5,9 @@ and the pipeline all build parameters the same way.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import typing
 from pathlib import Path
 from typing import Any, Sequence, TypeVar
@@ -13,6 +15,7 @@ from typing import Any, Sequence, TypeVar
 from hydra import compose as _hydra_compose
 from hydra import initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -20,9 +23,110 @@ T = TypeVar("T")
 
 
 def compose(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
-    """Compose the project's config tree (conf/) with Hydra overrides."""
+    """Compose the project's config tree (conf/) with Hydra overrides (also
+    from inside a running Hydra app, where Hydra is already initialised).
+
+    The same config as Hydra's compose, in a tenth of the time where most
+    overrides set values: Hydra first builds the defaults list from the
+    config-group selections (route=route3) and merges their files, then sets
+    the value overrides (route.v=30.79) on the result in order
+    (OmegaConf.update with merge, the root in struct mode). So the group
+    selections alone are composed by Hydra once (cached while no file of
+    conf/ changes, `conf_stamp`) and the value overrides are set on a copy
+    the same way. Anything else (+, ++, ~, a sweep, a package, hydra's own
+    keys, a dict for a group) and any override that the short way refuses
+    go through Hydra whole, so its errors are Hydra's own.
+    """
+    overrides = list(overrides)
+    split = _split_overrides(overrides)
+    if split is None:
+        return _hydra(tuple(overrides), config_name)
+    selections, values = split
+    cfg = copy.deepcopy(_selected(tuple(selections), config_name, conf_stamp()))
+    try:
+        for key, value in values:
+            OmegaConf.update(cfg, key, value, merge=True)
+    except OmegaConfBaseException:
+        return _hydra(tuple(overrides), config_name)
+    return cfg
+
+
+def conf_stamp() -> tuple:
+    """The state of the conf tree (every file's path, modification time and size): a composed config
+    is reused only while it holds."""
+    return tuple((str(p.relative_to(CONF_DIR)), p.stat().st_mtime_ns, p.stat().st_size)
+                 for p in sorted(CONF_DIR.rglob("*.yaml")))
+
+
+def _hydra(overrides: tuple, config_name: str) -> DictConfig:
+    """Hydra's own composition of `overrides`."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        return _hydra_compose(config_name=config_name, overrides=list(overrides))
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         return _hydra_compose(config_name=config_name, overrides=list(overrides))
+
+
+@functools.lru_cache(maxsize=256)
+def _selected(selections: tuple, config_name: str, stamp: tuple) -> DictConfig:
+    """The composition of the group selections alone (callers copy it; `stamp`: conf_stamp()).
+
+    Where every selected option only sets its own group's node (checked: composed alone, it differs
+    from the defaults' composition nowhere else) and no defaults list of conf/ interpolates (a choice
+    that depends on another group's), the composition is the defaults' composition with each selected
+    group's node taken from that option's own; so a cold process composes each option once, not each
+    combination. Otherwise, and for any selection Hydra refuses, Hydra composes them together."""
+    groups = [o.split("=", 1)[0] for o in selections]
+    if len(selections) < 2 or len(set(groups)) < len(groups) or _defaults_interpolate(config_name, stamp):
+        return _hydra(selections, config_name)
+    try:
+        base = OmegaConf.to_container(_selected((), config_name, stamp))
+        nodes = {}
+        for o, g in zip(selections, groups):
+            alone = OmegaConf.to_container(_selected((o,), config_name, stamp))
+            if list(alone) != list(base) or any(alone[k] != base[k] for k in base if k != g):
+                return _hydra(selections, config_name)
+            nodes[g] = alone[g]
+    except Exception:  # noqa: BLE001 -- an option Hydra refuses: its own error, for the whole list
+        return _hydra(selections, config_name)
+    cfg = OmegaConf.create({k: nodes.get(k, v) for k, v in base.items()})
+    OmegaConf.set_struct(cfg, True)
+    return cfg
+
+
+@functools.lru_cache(maxsize=8)
+def _defaults_interpolate(config_name: str, stamp: tuple) -> bool:
+    """Whether some defaults list of conf/ holds an interpolation (`- db: ${engine}`)."""
+    for p in sorted(CONF_DIR.rglob("*.yaml")):
+        d = OmegaConf.load(p)
+        if isinstance(d, DictConfig) and "${" in str(OmegaConf.to_container(d).get("defaults", "")):
+            return True
+    return False
+
+
+def _split_overrides(overrides: list[str]) -> tuple[list[str], list[tuple]] | None:
+    """(group selections, [(key, value) of each value override]) in their order, or None when an
+    override is of a kind that only Hydra composes (or does not parse)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except Exception:  # noqa: BLE001 -- a malformed override: Hydra says what is wrong
+        return None
+    selections, values = [], []
+    for o in parsed:
+        key = o.key_or_group
+        if (o.is_add() or o.is_force_add() or o.is_delete() or o.is_sweep_override()
+                or o.package is not None or "/" in key or key.split(".")[0] == "hydra"):
+            return None
+        if (CONF_DIR / key).is_dir():
+            if not isinstance(o.value(), str):
+                return None
+            selections.append(o.input_line)
+        else:
+            values.append((key, o.value()))
+    return selections, values
 
 
 def _convert(value: Any, tp: Any, where: str) -> Any:

@@ -21,13 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from hydra import compose as _hydra_compose
-from hydra import initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 
 import tcsim
 
-from .config import CONF_DIR
+from .config import CONF_DIR, compose, conf_stamp
 from .schema import VEHICLE_GROUPS, JobConfig, validate
 
 __all__ = ["flatten", "code_hash", "code_files", "CODE_FILES", "Job", "job_from_config", "experiment_jobs", "config_hash", "results_root", "variant", "variant_tag",
@@ -435,38 +433,26 @@ def describe(diff: dict, n: int = 6) -> str:
 
 
 def _compose_many(override_lists: Sequence[Sequence[str]]) -> list[dict]:
-    """Composed configs (plain dicts), also from inside a running Hydra app
-    (python -m pipeline.run, where Hydra is already initialised)."""
-    from hydra.core.global_hydra import GlobalHydra
-
-    stamp = _conf_stamp()
+    """Composed configs (plain dicts, resolved; every caller gets its own copy), also from inside a
+    running Hydra app (python -m pipeline.run, where Hydra is already initialised)."""
+    stamp = conf_stamp()
     todo = [tuple(ov) for ov in override_lists if (tuple(ov), stamp) not in _COMPOSED]
-
-    def one(ov):
-        d = OmegaConf.to_container(_hydra_compose(config_name="config", overrides=list(ov)), resolve=True)
-        d.pop("hydra", None)
-        return d
     if todo:
-        if GlobalHydra.instance().is_initialized():
-            got = [one(ov) for ov in todo]
-        else:
-            with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-                got = [one(ov) for ov in todo]
+        got = [_plain(compose(list(ov))) for ov in todo]
         if len(_COMPOSED) > 4096:
             _COMPOSED.clear()
         _COMPOSED.update({(ov, stamp): d for ov, d in zip(todo, got)})
     return [copy.deepcopy(_COMPOSED[(tuple(ov), stamp)]) for ov in override_lists]
 
 
-#: composed configs (every caller gets its own deep copy) by (overrides, `_conf_stamp`)
+def _plain(cfg: DictConfig) -> dict:
+    d = OmegaConf.to_container(cfg, resolve=True)
+    d.pop("hydra", None)
+    return d
+
+
+#: composed configs by (overrides, `conf_stamp`)
 _COMPOSED: dict = {}
-
-
-def _conf_stamp() -> tuple:
-    """The state of the conf tree (every file's path, modification time and size): a composed config
-    is reused only while it holds."""
-    return tuple((str(p.relative_to(CONF_DIR)), p.stat().st_mtime_ns, p.stat().st_size)
-                 for p in sorted(CONF_DIR.rglob("*.yaml")))
 
 
 def _key(ov: str) -> str:

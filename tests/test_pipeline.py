@@ -115,6 +115,49 @@ def test_bad_overrides_fail_naming_the_key(override, words):
         assert w in str(e.value)
 
 
+@pytest.mark.parametrize("overrides", [
+    [],
+    ["route=route3", "demand=idz2", "route.v=30.79"],                        # selections, then values
+    ["route.R=700", "route=route5", "initial=y2", "vehicle=hsfv1_literal"],  # a value before the selections
+    ["experiment=best", "quick=true", "optimiser=bobyqa", "route=route6", "demand=idz3"],
+    ["route=route4", "job.task=optimise", "initial=optimum", "initial.variant=from-idz3",
+     "initial.sources=[optimise-route4-idz3-y1,optimise-route4-idz3-y2]", "initial.source_hashes=[ab12,cd34]"],
+    ["experiment.job_overrides={optimise-route1-idz1-y1: ['optimiser.i_lim=5']}", "vehicle.body={mass: 16000}"],
+    ["route=route2", "route.initial=y1", "+vehicle.body.colour=red", "~route.hand"],   # only Hydra does + and ~
+    ["vehicle=hsfv1_calibrated", "solver=default", "track=flexible", "vehicle.suspension.c_y=30000"],
+])
+def test_compose_equals_hydras_own_composition(overrides):
+    """pipeline.config.compose composes the group selections once and sets the value overrides on a
+    copy (each option's node taken from its own composition): the same config as Hydra composing the
+    whole list, keys in the same order, interpolations unresolved alike (and then resolved alike)."""
+    from omegaconf import OmegaConf
+
+    from pipeline.config import CONF_DIR
+    from hydra import compose as hydra_compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        ref = hydra_compose(config_name="config", overrides=overrides)
+    for _ in range(2):                              # composed, then from the cache
+        got = compose(overrides)
+        assert OmegaConf.to_yaml(got) == OmegaConf.to_yaml(ref)
+        assert OmegaConf.to_container(got, resolve=True) == OmegaConf.to_container(ref, resolve=True)
+        assert OmegaConf.is_struct(got)
+        got.route.v = -1.0                          # a caller's edit does not reach the next caller
+    assert compose(overrides).route.v == ref.route.v
+
+
+def test_compose_errors_are_hydras():
+    """Overrides the short way refuses go to Hydra whole: its own error, naming what was wrong."""
+    from hydra.errors import ConfigCompositionException, MissingConfigException
+
+    with pytest.raises(MissingConfigException, match="route9"):
+        compose(["route=route9", "demand=idz2"])
+    with pytest.raises(ConfigCompositionException, match="route.vv"):
+        compose(["route=route3", "demand=idz2", "route.vv=3"])
+    with pytest.raises(ConfigCompositionException, match="plausible"):
+        compose(["route=route3", "plausible=hsfv1"])
+
+
 def test_unknown_key_is_refused_by_hydra():
     from hydra.errors import ConfigCompositionException
 
