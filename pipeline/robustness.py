@@ -38,6 +38,7 @@ import functools
 import html
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -294,19 +295,32 @@ def rank_curves(df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
+#: simulations that cost about as much as starting a joblib worker (a fresh process: its imports and
+#: numba's cache load, 3-5 s, against ~40 ms a route simulation; measured on 2 cores)
+SIMS_PER_WORKER = 100
+
+
+def workers(n_jobs: int, n_tasks: int, n_sims: int) -> int:
+    """How many processes simulate `n_tasks` tasks of `n_sims` simulations in all: at most n_jobs (-1:
+    every core) and n_tasks, and 1 (this process, whose kernels are loaded) unless each worker gets
+    SIMS_PER_WORKER simulations or more. The rows are the same either way."""
+    cores = n_jobs if n_jobs > 0 else (os.cpu_count() or 1)
+    return max(1, min(cores, n_tasks, n_sims // SIMS_PER_WORKER))
+
+
 def robustness_table(routes: list[dict], variants: dict[str, list[str]], *, n_jobs: int = 1,
                      progress: bool = False) -> pd.DataFrame:
     """The tidy table (COLUMNS) of every curve of `routes` (batch_curves) under
     every variant; joblib over the distinct variants (n_jobs workers, -1 all
-    cores), a tqdm bar with progress."""
+    cores; fewer where the work is small, `workers`), a tqdm bar with progress."""
     groups = unique_variants(routes, variants)
     todo = list(groups)
-    if n_jobs == 1 or len(todo) == 1:
+    n = workers(n_jobs, len(todo), len(todo) * sum(len(r["curves"]) for r in routes))
+    if n == 1:
         it = (_simulate_variant(routes, v, variants[v]) for v in todo)
     else:
         from joblib import Parallel, delayed
 
-        n = len(todo) if n_jobs < 0 else min(n_jobs, len(todo))
         it = Parallel(n_jobs=n, return_as="generator")(
             delayed(_simulate_variant)(routes, v, variants[v]) for v in todo)
     if progress:

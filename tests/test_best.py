@@ -35,9 +35,9 @@ TIMING = ("wall_s", "elapsed_s", "runs")
 REL = 1e-12  # rounding of the normalisation A -> A' of a start (relative)
 
 
-def _run(tmp: Path, *extra) -> tuple[int, Path]:
+def _run(tmp: Path, *extra, report: bool = True) -> tuple[int, Path]:
     ov = BEST + [f"runtime.results_dir={tmp}", *extra]
-    rc = run_batch(ov)
+    rc = run_batch(ov, report=report)
     root, _ = batch_root(ov)
     return rc, root
 
@@ -282,8 +282,8 @@ def _table(root: Path, table: str) -> pd.DataFrame:
 def test_dask_local_cluster_gives_the_joblib_results(tmp_path):
     pytest.importorskip("dask.distributed")
     common = ["experiment.routes=[route1]", "runtime.n_jobs=2"]
-    rc1, jl = _run(tmp_path / "joblib", *common, "runtime.executor=joblib")
-    rc2, dk = _run(tmp_path / "dask", *common, "runtime.executor=dask")
+    rc1, jl = _run(tmp_path / "joblib", *common, "runtime.executor=joblib", report=False)
+    rc2, dk = _run(tmp_path / "dask", *common, "runtime.executor=dask", report=False)
     assert rc1 == rc2 == 0 and jl.name == dk.name      # the executor is not content: the same folder name
     for table in ("optimum", "iterations", "simulations"):
         pd.testing.assert_frame_equal(_table(jl, table), _table(dk, table), check_exact=True)

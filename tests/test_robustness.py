@@ -84,6 +84,20 @@ def test_a_variant_equal_to_the_baseline_is_simulated_once():
     assert groups == {"baseline": ["baseline", "same"], "flip": ["flip"]}
 
 
+def test_workers_only_where_each_gets_enough_simulations(table, monkeypatch):
+    """A worker process costs its start (imports, numba's cache load): the variants run in this process
+    unless each worker gets SIMS_PER_WORKER simulations; never more workers than cores or tasks.
+    The table is the same through a worker pool."""
+    per = R.SIMS_PER_WORKER
+    monkeypatch.setattr(R.os, "cpu_count", lambda: 4)
+    assert R.workers(-1, 8, 40) == 1 and R.workers(2, 8, 2 * per - 1) == 1
+    assert R.workers(2, 8, 2 * per) == 2 and R.workers(-1, 8, 100 * per) == 4 and R.workers(-1, 3, 100 * per) == 3
+    assert R.workers(1, 8, 100 * per) == 1 and R.workers(6, 8, 5 * per) == 5
+    monkeypatch.setattr(R, "SIMS_PER_WORKER", 1)
+    routes, _ = _routes()
+    pd.testing.assert_frame_equal(R.robustness_table(routes, VARIANTS, n_jobs=2), table[0])
+
+
 def test_a_failed_simulation_is_a_row_and_breaks_the_flag():
     routes, _ = _routes()
     df = R.robustness_table(routes, {"baseline": [], "broken": ["model.fail=raise"]}, n_jobs=1)
