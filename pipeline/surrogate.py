@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import signal
 
 __all__ = ["SurrogateResult", "simulate_surrogate"]
 
@@ -63,6 +62,8 @@ def simulate_surrogate(route, *, v: float, f_body: float, zeta: float, dt: float
     lateral specific force in the body, a_dyn [m/s^2] its dynamic part
     (QF1d), kappa [1/m], phi [rad].
     """
+    from scipy import signal   # here, not at import: every pipeline process imports this module (0.3 s)
+
     if not (v > 0 and f_body > 0 and zeta > 0 and dt > 0):
         raise ValueError(f"surrogate needs v, f_body, zeta, dt > 0; got {v}, {f_body}, {zeta}, {dt}")
     n = int(np.floor(route.length / (v * dt))) + 1
