@@ -6,8 +6,9 @@ Runs in one process and prints a table:
  (b) relative QF1 error of the default solver settings against a reference
      of the same model at a 4x finer step and 100x tighter tolerances (and
      the error of every reading QF1, QF1a, QF1d, kinked parabola included);
- (c) the same simulation through scipy.integrate.solve_ivp (LSODA) with the
-     same numba right-hand side, and the speed ratio;
+ (c) the first stretch of route 1 through scipy.integrate.solve_ivp (LSODA,
+     Radau, BDF; the median of 3 solves each) with the same numba right-hand
+     side and tolerances, and the speed ratio to ROS2 on it (median of 5);
  (d) per-call times of the right-hand side, FASTSIM per contact, alone and in a
      batch of 4 (tcsim.creep.bench_fastsim)
      and the contact look-up (tcsim.contact.bench_lookup);
@@ -179,7 +180,10 @@ def _scipy_run(route, system, v, s_from, s_to, method):
     wk = np.zeros(work_size(prep.p))
 
     def fun(t, y):
-        accelerations(t, y, prep.p, prep.fdata, prep.fs0, prep.fds, prep.gdata, prep.ctab, f, aux, wk)
+        # contiguous: Radau and BDF pass strided views, which numba would compile a second specialisation
+        # for, inside the timed solve (4-5 s on a cold cache: the speed-ups against them read 10x too high)
+        accelerations(t, np.ascontiguousarray(y), prep.p, prep.fdata, prep.fs0, prep.fds, prep.gdata, prep.ctab,
+                      f, aux, wk)
         return f.copy()
 
     t_end = (s_to - s_from) / v
@@ -272,14 +276,19 @@ def main(argv=None) -> int:
     s_to = route.tc_start + args.scipy_length
     win = (route.tc_start, s_to)
     simulate(route, system, v=v, outputs="qf", s_end=s_to, qf_window=win)
-    t0 = time.perf_counter()
-    r_own = simulate(route, system, v=v, outputs="qf", s_end=s_to, qf_window=win)
-    wall_own = time.perf_counter() - t0
+    walls = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        r_own = simulate(route, system, v=v, outputs="qf", s_end=s_to, qf_window=win)
+        walls.append(time.perf_counter() - t0)
+    wall_own = float(np.median(walls))
     out["ros2_qf1_partial"] = r_own.qf["QF1"]
     out["ros2_same_stretch_s"] = wall_own
     out["scipy_stretch_m"] = [s_from, s_to]
-    for method in ("LSODA", "Radau", "BDF"):
-        wall_sp, q_sp, st_sp, n_sp = _scipy_run(route, system, v, s_from, s_to, method)
+    for method in ("LSODA", "Radau", "BDF"):     # the median wall time of 3 solves (the same steps each time)
+        runs = [_scipy_run(route, system, v, s_from, s_to, method) for _ in range(3)]
+        wall_sp = float(np.median([r[0] for r in runs]))
+        _, q_sp, st_sp, n_sp = runs[-1]
         key = method.lower()
         out[f"scipy_{key}_s"] = wall_sp
         out[f"scipy_{key}_qf1_partial"] = q_sp
