@@ -166,7 +166,7 @@ def _time_sim(route, system, v, runs):
     return float(np.median(ts)), res
 
 
-def _scipy_run(route, system, v, s_from, s_to, method):
+def scipy_run(route, system, v, s_from, s_to, method):
     """scipy solve_ivp (`method`) over the body-frame stretch [s_from, s_to] of
     the route with the same numba RHS and tolerances as ROS2; returns (wall s,
     QF1 over [TC start, s_to], status, number of output points)."""
@@ -286,7 +286,7 @@ def main(argv=None) -> int:
     out["ros2_same_stretch_s"] = wall_own
     out["scipy_stretch_m"] = [s_from, s_to]
     for method in ("LSODA", "Radau", "BDF"):     # the median wall time of 3 solves (the same steps each time)
-        runs = [_scipy_run(route, system, v, s_from, s_to, method) for _ in range(3)]
+        runs = [scipy_run(route, system, v, s_from, s_to, method) for _ in range(3)]
         wall_sp = float(np.median([r[0] for r in runs]))
         _, q_sp, st_sp, n_sp = runs[-1]
         key = method.lower()

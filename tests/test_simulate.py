@@ -352,7 +352,7 @@ def test_bench_scipy_solves_compile_nothing_while_timed():
     a strided view, for which numba would compile a second specialisation of the right-hand side inside
     the timed solve (4-5 s on a cold cache, a 10x too high speed-up against Radau). One solve per method
     on a short stretch adds no specialisation and ends with status 0."""
-    from pipeline.bench import _scipy_run
+    from pipeline.bench import scipy_run
     from pipeline.config import paper_route
     from tcsim.simulate import start_of
     from tcsim.vehicle import accelerations
@@ -360,9 +360,9 @@ def test_bench_scipy_solves_compile_nothing_while_timed():
     system = defaults()
     route, v = paper_route(1)
     s0 = start_of(route, system)
-    _scipy_run(route, system, v, s0, route.tc_start + 5.0, "LSODA")     # the contiguous specialisation
+    scipy_run(route, system, v, s0, route.tc_start + 5.0, "LSODA")     # the contiguous specialisation
     before = list(accelerations.signatures)
     for method in ("Radau", "BDF"):
-        _, q, status, n = _scipy_run(route, system, v, s0, route.tc_start + 5.0, method)
+        _, q, status, n = scipy_run(route, system, v, s0, route.tc_start + 5.0, method)
         assert status == 0 and n > 10 and np.isfinite(q)
     assert list(accelerations.signatures) == before
