@@ -181,7 +181,7 @@ def scipy_run(route, system, v, s_from, s_to, method):
 
     def fun(t, y):
         # contiguous: Radau and BDF pass strided views, which numba would compile a second specialisation
-        # for, inside the timed solve (4-5 s on a cold cache: the speed-ups against them read 10x too high)
+        # for inside the timed solve (4-5 s on a cold cache: the speed-up against Radau, the first, read 10x high)
         accelerations(t, np.ascontiguousarray(y), prep.p, prep.fdata, prep.fs0, prep.fds, prep.gdata, prep.ctab,
                       f, aux, wk)
         return f.copy()
