@@ -5,10 +5,11 @@ defaults:
   - route: route1
   - demand: idz1
   - initial: route
+  - solver: default         # before vehicle: a vehicle set may name its own solver set (tcsim/params/vehicle/
+                            # cooperrider.yaml), and Hydra applies such an override only to a group above it
   - vehicle: hsfv1          # MODEL.md's hsfv1 with c_y = 45 kN s/m per corner and free-rolling spin (ASSUMPTION; the literal set, vehicle=hsfv1_literal, hunts at the route speeds: docs/dynamics.md, Stability)
   - track: flexible
   - contact: s1002_uic60
-  - solver: default
   - optimiser: powell
   - model: simulation       # simulation (the vehicle-track simulation) | surrogate (fast stand-in for pipeline tests)
   - experiment: paper

@@ -3,10 +3,11 @@
 # model.qf and checked against the limits below. Fields: pipeline.design.DesignCfg. Every key is overridable,
 # e.g. hand=left degrees=[8] shapes=[cosine,idz2] optimiser=exact budget=80 limits.yq=0.9 l0=150 strict=true.
 defaults:
+  - solver: default         # before vehicle: a vehicle set may name its own solver set (tcsim/params/vehicle/
+                            # cooperrider.yaml), and Hydra applies such an override only to a group above it
   - vehicle: hsfv1          # the project's freight car (tcsim/params/vehicle/hsfv1.yaml; ASSUMED values)
   - track: flexible
   - contact: s1002_uic60
-  - solver: default
   - optimiser: cobyqa       # takes the monotone constraints natively (docs/optimise.md, "Monotone shapes")
   - model: simulation       # simulation | surrogate (fast stand-in: no wheel forces, their checks read n/a)
   - limits: en13803         # limit profile with tiers (conf/limits/: en13803 | tsi_inf | plk; pipeline/limits.py)

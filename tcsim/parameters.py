@@ -10,14 +10,19 @@ line and `load_system("cooperrider")` here give the same parameters.
 
 A file may start from other sets of its own group with a Hydra defaults list
 (`defaults: [hsfv1, _self_]`: hsfv1's values, then the file's own on top,
-merged key by key); no other Hydra feature is used in these files.
+merged key by key). A vehicle set may also name the set of another group it
+needs, with Hydra's override entry (`- override /solver@_global_.solver: tight`
+in tcsim/params/vehicle/cooperrider.yaml): selecting the vehicle selects that
+set where none is named (`selected_sets`; on the command line a `solver=...`
+or `solver.<key>=...` still wins). No other Hydra feature is used in these files.
 
 Example::
 
     import tcsim
 
     system = tcsim.load_system("hsfv1")              # vehicle hsfv1, the default track, contact and solver
-    bogie = tcsim.load_system("cooperrider", solver="default")
+    bogie = tcsim.load_system("cooperrider")         # with the solver set it names (tight)
+    loose = tcsim.load_system("cooperrider", solver="default")   # a solver named explicitly wins
     tcsim.parameter_sets("vehicle")                  # the names of the shipped vehicles
 """
 from __future__ import annotations
@@ -38,7 +43,7 @@ from .system import SolverParams, System
 from .vehicle import TrackParams, VehicleParams
 
 __all__ = ["PARAMS_DIR", "GROUPS", "DEFAULTS", "parameter_sets", "parameter_set", "build", "load_params",
-           "load_system", "read_yaml"]
+           "load_system", "read_yaml", "selected_sets"]
 
 #: the folder of the parameter sets (package data, a package itself: Hydra's pkg://tcsim.params)
 PARAMS_DIR = Path(__file__).resolve().parent / "params"
@@ -113,9 +118,48 @@ def load_params(group: str, name: str, _seen: tuple = ()) -> dict:
             out = _merge(out, raw)
         elif isinstance(entry, str):
             out = _merge(out, load_params(group, entry, _seen + (name,)))
-        else:
-            raise ValueError(f"{group}/{name}.yaml: a defaults entry must name a set of the same group or be "
-                             f"_self_; got {entry!r}")
+        elif _other_group(group, name, entry) is None:
+            raise ValueError(f"{group}/{name}.yaml: a defaults entry must name a set of the same group, be "
+                             f"_self_ or (a vehicle set) select another group's set as `override /<group>@_global_."
+                             f"<group>: <set>`; got {entry!r}")
+    return out
+
+
+_OVERRIDE = re.compile(r"^override /(\w+)@_global_\.(\w+)$")
+
+
+def _other_group(group: str, name: str, entry: Any) -> tuple[str, str] | None:
+    """(other group, its set) of a defaults entry `{override /<g>@_global_.<g>: <set>}` of a vehicle set, checked
+    (the group one of GROUPS but not the vehicle's own, the set shipped); None for any other entry."""
+    if group != "vehicle" or not (isinstance(entry, dict) and len(entry) == 1):
+        return None
+    ((key, option),) = entry.items()
+    m = _OVERRIDE.match(str(key))
+    if m is None or m.group(1) != m.group(2) or m.group(1) not in GROUPS or m.group(1) == group:
+        return None
+    other = m.group(1)
+    if not isinstance(option, str) or option not in parameter_sets(other):
+        raise ValueError(f"{group}/{name}.yaml: {key}: no {other} set {option!r}; allowed: {parameter_sets(other)}")
+    return other, option
+
+
+def selected_sets(group: str, name: str, _seen: tuple = ()) -> dict[str, str]:
+    """{other group: set} that the set `name` of `group` selects with its defaults list (`override /solver@_global_.
+    solver: tight`; the sets it starts from first, its own entries on top), e.g. selected_sets("vehicle",
+    "cooperrider") -> {"solver": "tight"}; {} for a set that selects none."""
+    _check_group(group)
+    path = PARAMS_DIR / group / f"{name}.yaml"
+    if not isinstance(name, str) or not path.is_file():
+        raise ValueError(f"no {group} parameter set {name!r}; allowed: {parameter_sets(group)}")
+    if name in _seen:
+        raise ValueError(f"{group}/{name}.yaml: its defaults list loops ({' -> '.join(_seen + (name,))})")
+    raw = read_yaml(path) or {}
+    out: dict[str, str] = {}
+    for entry in (raw.get("defaults", []) if isinstance(raw, dict) else []):
+        if isinstance(entry, str) and entry != "_self_":
+            out.update(selected_sets(group, entry, _seen + (name,)))
+        elif (hit := _other_group(group, name, entry)) is not None:
+            out[hit[0]] = hit[1]
     return out
 
 
@@ -199,15 +243,19 @@ def load_system(vehicle: str | VehicleParams | None = None, track: str | TrackPa
     """tcsim.System of the shipped parameter sets, each named (or given as its dataclass; None: DEFAULTS).
 
     cache_dir: the contact-table cache folder (tcsim.contact.contact_table; None: $TCSIM_CACHE_DIR, else
-    the user's cache folder). Example: load_system("hsfv1"), load_system("cooperrider", solver="default").
+    the user's cache folder). A group left None takes the set that a vehicle named by its set selects
+    (`selected_sets`: load_system("cooperrider") runs at solver set tight), else DEFAULTS; a set named or given
+    here always wins. Example: load_system("hsfv1"), load_system("cooperrider", solver="default").
     """
     chosen = {}
+    wanted = selected_sets("vehicle", DEFAULTS["vehicle"] if vehicle is None else vehicle) \
+        if vehicle is None or isinstance(vehicle, str) else {}
     for group, value in (("vehicle", vehicle), ("track", track), ("contact", contact), ("solver", solver)):
         cls = GROUPS[group]
         if isinstance(value, cls):
             chosen[group] = value
         elif value is None or isinstance(value, str):
-            chosen[group] = parameter_set(group, value)
+            chosen[group] = parameter_set(group, wanted.get(group) if value is None else value)
         else:
             raise ValueError(f"load_system: {group} must be the name of a set ({parameter_sets(group)}) or a "
                              f"{cls.__name__}; got {type(value).__name__}")

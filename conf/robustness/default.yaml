@@ -1,7 +1,9 @@
 # Model variants of `tcsim robustness results/<experiment>` (docs/robustness.md).
 # Not a Hydra group of the defaults list: read by pipeline.studies.robustness.load_variants.
 # Each variant is a list of Hydra overrides of the conf tree, applied on top of every route's stored job
-# config (a key=value sets that key; a group=option, e.g. vehicle=hsfv1_literal, replaces the whole group).
+# config (a key=value sets that key; a group=option, e.g. vehicle=hsfv1_literal, replaces the whole group,
+# and where that option selects another group's set, e.g. vehicle=cooperrider its solver set, the leaves
+# that set changes, unless the job set them itself: pipeline.studies.robustness.apply_overrides).
 # The ranking is always by the experiment's own QF reading (model.qf), under the variant's solver.kinks.
 # Refused keys (they define the batch's curves or its reading): route, demand, initial, job, experiment,
 # runtime, quick, model.kind, model.qf.
@@ -23,8 +25,7 @@ variants:
   kinks_impulse: [solver.kinks=impulse]       # the frame's angular-velocity jumps applied (MODEL.md §2)
   calibrated: [vehicle=hsfv1_calibrated]      # the vehicle calibrated to the paper's Table 4 optima
                                               # (tcsim calibrate; tcsim/params/vehicle/hsfv1_calibrated.yaml)
-  bogie_car: [vehicle=cooperrider, solver.atol_q=2.5e-7, solver.atol_u=2.5e-5, solver.rtol=2.5e-5]
-                                              # a second vehicle: the four-axle car on Cooperrider's bogies
+  bogie_car: [vehicle=cooperrider]            # a second vehicle: the four-axle car on Cooperrider's bogies
                                               # (tcsim/params/vehicle/cooperrider.yaml, docs/vehicles.md), at the
-                                              # tolerances of tcsim/params/solver/tight.yaml [m, rad; m/s, rad/s; -]
-                                              # (keys, not solver=tight, so that the run's solver.kinks stays)
+                                              # tolerances of the solver set it selects (tcsim/params/solver/
+                                              # tight.yaml), the run's solver.kinks kept

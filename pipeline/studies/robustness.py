@@ -147,12 +147,22 @@ def apply_overrides(cfg: dict, overrides: Sequence[str]) -> dict:
     The overrides are composed on the default conf tree with cfg's model
     kind (so Hydra parses and types the values and resolves group options); each override's key then
     takes the composed value: a leaf (vehicle.suspension.c_y=3e4) is set, a
-    group (vehicle=hsfv1_literal) replaced whole; ~key deletes it.
+    group (vehicle=hsfv1_literal) replaced whole; ~key deletes it. A group option that selects another group's
+    set (vehicle=cooperrider: solver set tight, `selected_leaves`) also sets the leaves in which that selection
+    changes the default tree, where cfg still has the default tree's value (so the run's solver.kinks and any
+    tolerance it set itself stay); the variant's own keys come after.
     """
     out = copy.deepcopy(cfg)
     if not overrides:
         return out
     composed = _composed(tuple(overrides), _base(cfg))
+    for o in overrides:
+        for path, (default, value) in selected_leaves(o, _base(cfg)).items():
+            node = out
+            for p in path[:-1]:
+                node = node.setdefault(p, {})
+            if node.get(path[-1]) == default:
+                node[path[-1]] = copy.deepcopy(value)
     for o in overrides:
         path = _key(o).split(".")
         node, src = out, composed
@@ -164,6 +174,25 @@ def apply_overrides(cfg: dict, overrides: Sequence[str]) -> dict:
         else:
             node[path[-1]] = copy.deepcopy(src[path[-1]])
     return out
+
+
+def selected_leaves(override: str, base: tuple = ()) -> dict[tuple, tuple]:
+    """{leaf path: (default tree's value, value under the override)} of the leaves outside the override's own
+    group that a group selection changes (vehicle=cooperrider, which selects solver set tight: the solver's
+    tolerances); {} for a key=value override or a selection that changes only its own group."""
+    key = _key(override)
+    if override.startswith("~") or "=" not in override or "." in key:
+        return {}
+
+    def leaves(d: dict, pre: tuple = ()) -> dict:
+        out = {}
+        for k, v in d.items():
+            out.update(leaves(v, pre + (k,)) if isinstance(v, dict) and v else {pre + (k,): v})
+        return out
+
+    a, b = (leaves({k: v for k, v in _composed(o, base).items() if k not in (key, "job", "hydra")})
+            for o in ((), (override,)))
+    return {k: (a[k], v) for k, v in b.items() if k in a and a[k] != v}
 
 
 @functools.lru_cache(maxsize=64)

@@ -20,16 +20,22 @@ V_ROUTE = 24.26        # the lower of the paper's route speeds [m/s]
 
 @pytest.fixture(scope="module")
 def bogie():
+    """The bogie car at the default solver set (the static, decay, curving and critical-speed checks, whose
+    figures in docs/vehicles.md were measured so; each holds its own margin at the default tolerances)."""
     from tcsim import load_system
-    return load_system("cooperrider")
+    return load_system("cooperrider", solver="default")
 
 
 @pytest.fixture(scope="module")
 def bogie_tight():
-    """The bogie car with the solver settings its route simulations use (tcsim/params/solver/tight.yaml: at the
-    default tolerances its stiff secondary yaw spring leaves QF1 on route 1 0.89 % off the reference)."""
+    """The bogie car as load_system gives it: with the solver set its parameter set selects (tcsim/params/solver/
+    tight.yaml: at the default tolerances its stiff secondary yaw spring leaves QF1 on route 1 0.89 % off the
+    reference)."""
     from tcsim import load_system
-    return load_system("cooperrider", solver="tight")
+    from tcsim.parameters import parameter_set
+    system = load_system("cooperrider")
+    assert system.solver == parameter_set("solver", "tight")
+    return system
 
 
 def test_layouts_are_self_describing():

@@ -33,6 +33,15 @@
 # Cooperrider's model is lateral only (no vertical, roll or pitch data): every vertical, roll and pitch value,
 # the car body and the bogie spacing are ASSUMPTION (passenger-coach values; plausible ranges in
 # conf/plausible/cooperrider.yaml).
+# The solver set this car's simulations need (tcsim/params/solver/tight.yaml, the default's tolerances / 10): at
+# the default tolerances its undamped secondary yaw spring leaves QF1 on route 1 0.89 % off the 4x finer / 100x
+# tighter reference, at tight 0.36 % (docs/vehicles.md, Checks). Selecting this vehicle selects that solver set,
+# in the Hydra tree (vehicle=cooperrider) and in tcsim.load_system("cooperrider"); a solver named explicitly
+# (solver=ros34pw2, load_system(..., solver="default")) and any solver.<key>=... override still win.
+defaults:
+  - override /solver@_global_.solver: tight
+  - _self_
+
 name: cooperrider
 body:
   mass: 32000.0       # car body mass [kg] (ASSUMPTION: [ZD06] gives no full data; the [IW98] coach body's)

@@ -282,16 +282,27 @@ def test_the_calibrated_vehicle_changes_only_the_calibrated_keys():
 
 
 def test_the_bogie_car_variant_runs_at_its_own_solver_tolerances():
-    """The bogie_car variant sets the tolerances of tcsim/params/solver/tight.yaml by key (so that the run's
-    kink reading stays), and every other solver setting of that set equals the default's."""
-    from pipeline.studies.robustness import load_variants
+    """The bogie_car variant is the vehicle alone; applied to a stored job config it brings the tolerances of the
+    solver set the vehicle selects (tcsim/params/solver/tight.yaml) and keeps the run's kink reading and any
+    tolerance the job set itself."""
+    from pipeline.engine.config import build, compose
+    from pipeline.studies.robustness import _effective, load_variants
     from tcsim.parameters import parameter_set
+    from tcsim.system import SolverParams
 
-    keys = dict(o.split("=", 1) for o in load_variants(only=["bogie_car"])["bogie_car"])
-    assert keys.pop("vehicle") == "cooperrider"
+    ovr = load_variants(only=["bogie_car"])["bogie_car"]
+    assert ovr == ["vehicle=cooperrider"]
     tight, default = parameter_set("solver", "tight"), parameter_set("solver", "default")
-    assert {k: float(x) for k, x in keys.items()} == {
-        f"solver.{k}": getattr(tight, k) for k in ("atol_q", "atol_u", "rtol")}
-    for k in ("atol_q", "atol_u", "rtol"):
-        assert getattr(tight, k) == pytest.approx(getattr(default, k) / 10, rel=1e-12)
-    assert dataclasses.replace(tight, atol_q=default.atol_q, atol_u=default.atol_u, rtol=default.rtol) == default
+    stored = OmegaConf.to_container(compose(["job.task=simulate", "solver.kinks=pointwise"]), resolve=True)
+    eff = _effective(stored, ovr)
+    assert eff["vehicle"]["name"] == "cooperrider"
+    assert build(eff["solver"], SolverParams) == dataclasses.replace(tight, kinks="pointwise")
+    assert tight.rtol == pytest.approx(default.rtol / 10, rel=1e-12)
+    # a tolerance the job set itself stays; the others follow the vehicle's solver set
+    own = OmegaConf.to_container(compose(["job.task=simulate", "solver.rtol=1e-3"]), resolve=True)
+    eff = _effective(own, ovr)["solver"]
+    assert (eff["rtol"], eff["atol_q"], eff["atol_u"]) == (1e-3, tight.atol_q, tight.atol_u)
+    # a variant that selects a set changing only its own group changes nothing else
+    cal = _effective(stored, ["vehicle=hsfv1_calibrated"])
+    assert cal["solver"] == stored["solver"] and cal["vehicle"]["name"] == "hsfv1_calibrated"
+
