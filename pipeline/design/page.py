@@ -98,7 +98,11 @@ def _md_table(rows: list[dict], qf: str) -> tuple[list[str], list[list[str]]]:
     return head, body
 
 
-def write_outputs(out: Path, dc: DesignCfg, params: dict, rows, sims, sizing, l0, chosen, notes, ev) -> dict:
+def write_outputs(out: Path, dc: DesignCfg, params: dict, rows, sims, sizing, l0, chosen, notes, ev,
+                  critical: list[dict] | None = None) -> dict:
+    """Every file of a design (pipeline.design.tool, step 4); critical: the rows of pipeline.design.critical
+    (each variant's vehicle against its linear critical speed), a table of design.md and index.html and
+    critical_speeds.csv."""
     from omegaconf import OmegaConf
 
     qf = params["model"]["qf"]
@@ -112,6 +116,11 @@ def write_outputs(out: Path, dc: DesignCfg, params: dict, rows, sims, sizing, l0
     tables = _rule_tables(dc, sizing) + _profile_tables(dc, params["profile"], rows, l0)
     if dc.whole:
         tables.append(_transition_table(rows, qf))
+    if critical:
+        from pipeline.design.critical import table as critical_table, write_csv
+
+        tables.append(critical_table(critical))
+        files["critical_speeds.csv"] = write_csv(critical, out / "critical_speeds.csv")
     md = [f"# {'Whole-curve' if dc.whole else 'Transition'} design: R = {dc.R:g} m, H = {dc.H * 1e3:g} mm, v = {dc.v:g} m/s ({dc.hand}-hand)", ""]
     md += [ln for x in intro for ln in (x, "")]
     for heading, th, tr in tables:
@@ -345,7 +354,8 @@ def _html(dc: DesignCfg, qf, intro, tables, head, body, figs, files, notes) -> s
         figures.add(Figure(name, Path(name).stem.replace("_", " ")))
     secs.append(figures)
     secs.append(Section("Files", files=tuple(n for n in ("design.csv", "design.md", "alignment.ifc", "alignment.xml",
-                                                          "stations.csv", "config.yaml") if n in files)))
+                                                          "stations.csv", "critical_speeds.csv", "config.yaml")
+                                             if n in files)))
     return page(title, render_notes(intro) + "".join(render(sec) for sec in secs))
 
 

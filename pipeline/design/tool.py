@@ -464,6 +464,13 @@ def run_design(cfg, progress: bool | None = None) -> dict:
     from pipeline.studies.recommend import design_recommendation
 
     rec = design_recommendation(rows, sims, ev, params)   # the physical reading's pick, its robustness
+    crit = []
+    if params["model"]["kind"] == "vehicle":              # each variant's vehicle against its critical speed
+        from pipeline.design.critical import critical_speeds, flag_lines
+        from pipeline.engine.config import contact_cache_dir
+
+        crit = critical_speeds(plain, dc.v, cache_dir=contact_cache_dir(plain["runtime"]["results_dir"]))
+        notes = flag_lines(crit) + notes
     notes = rec["lines"] + notes
     passing = [r for r in rows if r["rank"] != "" and r.get("pass")]
     chosen = passing[0] if passing else next((r for r in rows if r["rank"] != "" and r.get("cant_ok", True)), None)
@@ -482,12 +489,16 @@ def run_design(cfg, progress: bool | None = None) -> dict:
                      f"{chosen['candidate']}")
     from pipeline.design.page import write_outputs
 
-    files = write_outputs(out, dc, params, rows, sims, sizing, l0, chosen, notes, ev)
+    files = write_outputs(out, dc, params, rows, sims, sizing, l0, chosen, notes, ev, critical=crit)
     wall = time.perf_counter() - t0
+    from pipeline.design.critical import as_json
+
     (out / "run.json").write_text(json.dumps({"wall_s": wall, "simulations": ev.n_sims, "l0": l0,
-                                              "chosen": chosen["candidate"] if chosen else None}, indent=1))
+                                              "chosen": chosen["candidate"] if chosen else None,
+                                              "critical_speeds": as_json(crit)}, indent=1))
     return {"out": out, "rows": rows, "chosen": chosen["candidate"] if chosen else None, "l0": l0,
-            "files": files, "notes": notes, "wall_s": wall, "simulations": ev.n_sims, "recommendation": rec}
+            "files": files, "notes": notes, "wall_s": wall, "simulations": ev.n_sims, "recommendation": rec,
+            "critical_speeds": crit}
 
 
 # --------------------------------------------------------------------------

@@ -334,7 +334,8 @@ def test_design_page_in_the_browser(design_run):
     for im in page["images"]:
         assert im["loaded"] and im["complete"], im
         assert (im["naturalWidth"], im["naturalHeight"]) == png_size(index.parent / im["src"]), im["src"]
-    assert len(page["tables"]) == tags.get("table", 0) == 5   # the rule tables, the limit profile, its tiers per candidate, the ranking
+    assert len(page["tables"]) == tags.get("table", 0) == 6   # the rule tables, the limit profile, its tiers per candidate,
+    #                                                             the variants' critical speeds, the ranking
     for t in page["tables"]:
         assert t["visible"] and t["width"] > 0 and t["data_rows"] >= 1, t["heading"]
         assert set(t["cells_per_row"]) == {t["columns"]}, t["heading"]
@@ -366,6 +367,24 @@ def test_design_states_one_recommendation_under_the_physical_reading(design_run)
     assert rec["simulations"] >= 5 + 1
     md = (design_run["out"] / "design.md").read_text(encoding="utf-8")
     assert "Recommended under the physical reading (QF1d/impulse)" in md and "the paper's reading" in md
+
+
+def test_design_lists_each_variants_linear_critical_speed(design_run):
+    """Every variant the recommendation re-simulates has its vehicle's linear critical speed in run.json, design.md,
+    index.html and critical_speeds.csv; at 30 m/s none is above it (the bogie car's is 34.5 m/s)."""
+    import json
+
+    from pipeline.studies.recommend import PAPER_READING, uncertainty_variants
+
+    out = design_run["out"]
+    got = json.loads((out / "run.json").read_text())["critical_speeds"]
+    assert [r["variant"] for r in got] == [k for k in uncertainty_variants() if k != PAPER_READING]
+    bogie = next(r for r in got if r["variant"] == "bogie_car")
+    assert bogie["vehicle"] == "cooperrider" and bogie["v_crit"] == pytest.approx(34.5, abs=0.1)
+    assert not any(r["above"] for r in got) and not any("critical speed" in n for n in design_run["notes"])
+    assert "Linear critical speed of each variant's vehicle" in (out / "design.md").read_text(encoding="utf-8")
+    assert "Linear critical speed of each variant" in (out / "index.html").read_text(encoding="utf-8")
+    assert len(_read_csv(out / "critical_speeds.csv")) == len(got)
 
 
 def test_design_tables_carry_p_ct_and_qf2(tmp_path):
