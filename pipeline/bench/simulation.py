@@ -247,17 +247,18 @@ def _print(out, rows, rows_sp, wall_own, r_own, s_from, s_to, sol) -> None:
 
 
 def _bench_bogie(load_system, paper_route, two_axle_median, readings, runs):
-    """The bogie car (tcsim/params/vehicle/cooperrider.yaml, solver=tight) on routes 1 and 5: its median against the
-    two-axle car's of this run (two_axle_median {route key: s}), its QF errors against its own 4x finer / 100x
-    tighter reference."""
+    """The bogie car (tcsim/params/vehicle/cooperrider.yaml, at its own solver set) on routes 1 and 5: its median against the
+    two-axle car's of this run (two_axle_median {route key: s}), its QF errors against the 4x finer / 100x tighter
+    reference of solver=tight (ROS2)."""
     bogie_out = {}
-    bogie = load_system(["vehicle=cooperrider", "solver=tight"])   # its route settings (tight.yaml)
+    bogie = load_system(["vehicle=cooperrider"])   # at the solver set it selects (ros34pw2_stiff.yaml)
     for num in (1, 5):
         route, v = paper_route(num)
         med, res = _time_sim(route, bogie, v, runs)
-        bsol = bogie.solver
-        ref = simulate(route, bogie.with_solver(step=bsol.step / 4, atol_q=bsol.atol_q / 100,
-                                                atol_u=bsol.atol_u / 100, rtol=bsol.rtol / 100), v=v, outputs="qf")
+        rsys = load_system(["vehicle=cooperrider", "solver=tight"])   # the reference: ROS2, tight's step / 4, tol / 100
+        bsol = rsys.solver
+        ref = simulate(route, rsys.with_solver(step=bsol.step / 4, atol_q=bsol.atol_q / 100,
+                                               atol_u=bsol.atol_u / 100, rtol=bsol.rtol / 100), v=v, outputs="qf")
         key = f"route{num}"
         bogie_out[key] = {"sim_median_s": med, "ratio_to_two_axle": med / two_axle_median[key],
                           "status": res.status,

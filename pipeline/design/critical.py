@@ -33,8 +33,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-__all__ = ["GRID_FROM", "GRID_STEP", "V_TOP", "TOL", "F_MAX", "linear_critical_speed", "critical_speeds",
-           "flag_lines", "table", "as_json", "write_csv"]
+__all__ = ["GRID_FROM", "GRID_STEP", "V_TOP", "TOL", "F_MAX", "STATS", "linear_critical_speed", "critical_speeds",
+           "clear_memory", "flag_lines", "table", "as_json", "write_csv"]
 
 GRID_FROM = 5.0     # [m/s] first speed of the grid (that of `tcsim modal --sweep 5:60:1`)
 GRID_STEP = 1.0     # [m/s] grid step (idem)
@@ -44,6 +44,13 @@ TOL = 0.05          # [m/s] bisection tolerance (tcsim.modal.stability_sweep's)
 F_MAX = 20.0        # [Hz] highest lateral mode considered (idem)
 
 _MEMORY: dict[str, float] = {}
+#: how many critical speeds this process computed (not read from a cache)
+STATS = {"computed": 0}
+
+
+def clear_memory() -> None:
+    """Forget the critical speeds cached in memory (the files stay)."""
+    _MEMORY.clear()
 
 
 def _source_stamp() -> str:
@@ -67,14 +74,27 @@ def _key(system, v_top: float) -> str:
 
 
 def _unstable(system, v: float) -> bool:
-    """Whether a lateral mode up to F_MAX of the model linearised at v [m/s] grows (tcsim.modal.stability_sweep's
-    criterion: lateral energy share > 0.5, real part > 0)."""
-    from tcsim.modal import modes
+    """Whether a lateral mode up to F_MAX of the model linearised at v [m/s] grows: tcsim.modal.stability_sweep's
+    criterion (the eigenvalues of tcsim.modal.linearise, each pair once, frequency up to F_MAX, kinetic-energy share
+    of the lateral DOFs > 0.5 as tcsim.modal.modes weighs it; the largest real part > 0), on the arrays at once."""
+    import numpy as np
 
-    ms = [md for md in modes(system, float(v), f_max=F_MAX) if md.lateral > 0.5]
-    if not any(md.f_hz > 0 for md in ms):
+    from tcsim.modal import dof_masses, linearise
+    from tcsim.state import layout_of
+
+    A, _, idx = linearise(system, float(v))
+    lam, vec = np.linalg.eig(A)
+    n = idx.size
+    lay = layout_of(system.vehicle)
+    e = dof_masses(system.vehicle, system.track)[idx][:, None] * np.abs(vec[:n, :]) ** 2
+    tot = e.sum(axis=0)
+    lat = np.array([i in lay.lateral for i in idx])
+    share = np.where(tot > 0, e[lat].sum(axis=0) / np.where(tot > 0, tot, 1.0), 0.0)
+    f = np.abs(lam.imag) / (2 * math.pi)
+    keep = (lam.imag >= 0.0) & (f <= F_MAX) & (share > 0.5)
+    if not np.any(keep & (f > 0)):
         raise ValueError(f"no oscillatory lateral mode up to {F_MAX:g} Hz at {v:g} m/s")
-    return max(md.lam.real for md in ms) > 0
+    return bool(np.max(lam.real[keep]) > 0)
 
 
 def _compute(system, v_top: float) -> float:
@@ -107,6 +127,7 @@ def linear_critical_speed(system, v_top: float = V_TOP, cache_dir: str | Path | 
         except (ValueError, KeyError, TypeError):
             pass                                        # a damaged file: computed and written again
     vc = _compute(system, float(v_top))
+    STATS["computed"] += 1
     _MEMORY[key] = vc
     if path is not None:
         from pipeline.engine.store import atomic_write_text

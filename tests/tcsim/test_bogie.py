@@ -29,13 +29,32 @@ def bogie():
 @pytest.fixture(scope="module")
 def bogie_tight():
     """The bogie car as load_system gives it: with the solver set its parameter set selects (tcsim/params/solver/
-    tight.yaml: at the default tolerances its stiff secondary yaw spring leaves QF1 on route 1 0.89 % off the
-    reference)."""
+    ros34pw2_stiff.yaml: at the default tolerances its stiff secondary yaw spring leaves QF1 on route 1 0.89 % off
+    the reference)."""
     from tcsim import load_system
     from tcsim.parameters import parameter_set
     system = load_system("cooperrider")
-    assert system.solver == parameter_set("solver", "tight")
+    assert system.solver == parameter_set("solver", "ros34pw2_stiff")
     return system
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """{route: QF readings} of the bogie car's reference: ROS2 at a quarter of the default step with tight's
+    tolerances / 100 (tcsim/params/solver/tight.yaml; the reference of `make bench`)."""
+    from conftest import paper_route
+    from tcsim import load_system
+    tight = load_system("cooperrider", solver="tight")
+    sol = tight.solver
+    ref_sys = tight.with_solver(step=sol.step / 4, atol_q=sol.atol_q / 100, atol_u=sol.atol_u / 100,
+                                rtol=sol.rtol / 100)
+    out = {}
+    for num in (1, 2, 5):
+        route, v = paper_route(num)
+        res = simulate(route, ref_sys, v=v, outputs="qf")
+        assert res.ok
+        out[num] = res.qf
+    return out
 
 
 def test_layouts_are_self_describing():
@@ -129,16 +148,16 @@ def test_left_right_mirror_symmetry_of_the_route(route1_both_hands):
         assert abs(a.qf[q] - b.qf[q]) <= 1e-3 * abs(a.qf[q])
 
 
-@pytest.mark.parametrize("q", ["QF1", "QF1d"])
-def test_step_size_convergence_below_half_a_percent(bogie_tight, q):
+@pytest.mark.parametrize("num", [1, 2, 5])
+def test_step_size_convergence_below_half_a_percent(bogie_tight, reference, num):
+    """The car at its own solver set against the 4x finer / 100x tighter ROS2 reference, on the bench's routes 1
+    and 5 and on route 2, where ROS2 at tight's tolerances errs by 0.98 % in QF1 (docs/vehicles.md, Speed)."""
     from conftest import paper_route
-    route, v = paper_route(1)
-    sol = bogie_tight.solver
-    ref_sys = bogie_tight.with_solver(step=sol.step / 4, atol_q=sol.atol_q / 100, atol_u=sol.atol_u / 100,
-                                      rtol=sol.rtol / 100)
-    res, ref = simulate(route, bogie_tight, v=v, outputs="qf"), simulate(route, ref_sys, v=v, outputs="qf")
-    assert res.ok and ref.ok
-    assert abs(res.qf[q] - ref.qf[q]) / abs(ref.qf[q]) < 5e-3, q
+    route, v = paper_route(num)
+    res = simulate(route, bogie_tight, v=v, outputs="qf")
+    assert res.ok
+    for q in ("QF1", "QF1d"):
+        assert abs(res.qf[q] - reference[num][q]) / abs(reference[num][q]) < 5e-3, (num, q)
 
 
 @pytest.mark.parametrize("case", ["balanced", "deficiency"])

@@ -2,7 +2,8 @@
 # vehicles whose stiff suspension makes the default tolerances, not the step, the integration error: the bogie
 # car (vehicle=cooperrider, its secondary yaw spring 2.71e6 N/m per side) errs in QF1 on route 1 by 0.89 % at the
 # default tolerances and by 0.39 % at these, against the 4x finer / 100x tighter reference (docs/vehicles.md,
-# Checks). The bogie car's checks, its bench and its robustness variant run with it.
+# Checks). The bogie car runs at its own set (ros34pw2_stiff.yaml, which vehicle=cooperrider selects);
+# its bench's reference is ROS2 at this set's tolerances / 100 and a quarter of the step.
 defaults:
   - default
   - _self_

@@ -33,13 +33,15 @@
 # Cooperrider's model is lateral only (no vertical, roll or pitch data): every vertical, roll and pitch value,
 # the car body and the bogie spacing are ASSUMPTION (passenger-coach values; plausible ranges in
 # conf/plausible/cooperrider.yaml).
-# The solver set this car's simulations need (tcsim/params/solver/tight.yaml, the default's tolerances / 10): at
-# the default tolerances its undamped secondary yaw spring leaves QF1 on route 1 0.89 % off the 4x finer / 100x
-# tighter reference, at tight 0.36 % (docs/vehicles.md, Checks). Selecting this vehicle selects that solver set,
-# in the Hydra tree (vehicle=cooperrider) and in tcsim.load_system("cooperrider"); a solver named explicitly
-# (solver=ros34pw2, load_system(..., solver="default")) and any solver.<key>=... override still win.
+# The solver set this car's simulations need (tcsim/params/solver/ros34pw2_stiff.yaml: ROS34PW2, a 6 ms step cap,
+# the stiff DOFs' velocities at a tenth of the weight in the error norm): its undamped secondary yaw spring rings
+# and, at the default solver's tolerances, leaves QF1 on route 1 0.89 % off the 4x finer / 100x tighter reference;
+# with this set QF1 errs by at most 0.23 % on routes 1-6, both kink readings (docs/vehicles.md, Checks, Speed).
+# Selecting this vehicle selects that solver set, in the Hydra tree (vehicle=cooperrider) and in
+# tcsim.load_system("cooperrider"); a solver named explicitly (solver=tight, load_system(..., solver="default"))
+# and any solver.<key>=... override still win.
 defaults:
-  - override /solver@_global_.solver: tight
+  - override /solver@_global_.solver: ros34pw2_stiff
   - _self_
 
 name: cooperrider

@@ -67,20 +67,17 @@ def test_the_two_axle_figure_is_the_modal_commands(capsys, cache):
     assert math.isinf(C.linear_critical_speed(load_system([]), 60.0, cache))
 
 
-def test_the_critical_speed_is_cached_per_vehicle_contact_and_track(cache, monkeypatch):
+def test_the_critical_speed_is_cached_per_vehicle_contact_and_track(cache):
     system = load_system(["vehicle=cooperrider"])
     first = C.linear_critical_speed(system, 60.0, cache)
     assert list((cache / "critical_speed").glob("*.json"))
-    C._MEMORY.clear()
-
-    def no(*a, **k):
-        raise AssertionError("computed again")
-
-    monkeypatch.setattr(C, "_compute", no)
+    C.clear_memory()
+    n = C.STATS["computed"]
     assert C.linear_critical_speed(system, 60.0, cache) == first     # from the file
     assert C.linear_critical_speed(system, 60.0) == first            # from memory
+    assert C.STATS["computed"] == n
     other = load_system(["vehicle=cooperrider", "vehicle.bogie.c_y=3.0e4"])
-    with pytest.raises(AssertionError, match="computed again"):
-        C.linear_critical_speed(other, 60.0, cache)                  # another vehicle: another key
+    C.linear_critical_speed(other, 60.0, cache)                      # another vehicle: another key
+    assert C.STATS["computed"] == n + 1
     with pytest.raises(ValueError, match="v_top"):
         C.linear_critical_speed(system, 1.0)

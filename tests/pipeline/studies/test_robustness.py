@@ -282,27 +282,27 @@ def test_the_calibrated_vehicle_changes_only_the_calibrated_keys():
 
 
 def test_the_bogie_car_variant_runs_at_its_own_solver_tolerances():
-    """The bogie_car variant is the vehicle alone; applied to a stored job config it brings the tolerances of the
-    solver set the vehicle selects (tcsim/params/solver/tight.yaml) and keeps the run's kink reading and any
-    tolerance the job set itself."""
+    """The bogie_car variant is the vehicle alone; applied to a stored job config it brings the solver set the vehicle
+    selects (tcsim/params/solver/ros34pw2_stiff.yaml) and keeps the run's kink reading and any tolerance the job set
+    itself."""
     from pipeline.engine.config import build, compose
-    from pipeline.studies.robustness import _effective, load_variants
+    from pipeline.studies.robustness import apply_overrides, load_variants
     from tcsim.parameters import parameter_set
     from tcsim.system import SolverParams
 
     ovr = load_variants(only=["bogie_car"])["bogie_car"]
     assert ovr == ["vehicle=cooperrider"]
-    tight, default = parameter_set("solver", "tight"), parameter_set("solver", "default")
+    own_set, default = parameter_set("solver", "ros34pw2_stiff"), parameter_set("solver", "default")
     stored = OmegaConf.to_container(compose(["job.task=simulate", "solver.kinks=pointwise"]), resolve=True)
-    eff = _effective(stored, ovr)
+    eff = apply_overrides(stored, ovr)
     assert eff["vehicle"]["name"] == "cooperrider"
-    assert build(eff["solver"], SolverParams) == dataclasses.replace(tight, kinks="pointwise")
-    assert tight.rtol == pytest.approx(default.rtol / 10, rel=1e-12)
+    assert build(eff["solver"], SolverParams) == dataclasses.replace(own_set, kinks="pointwise")
+    assert own_set.method != default.method and own_set.rtol != default.rtol
     # a tolerance the job set itself stays; the others follow the vehicle's solver set
     own = OmegaConf.to_container(compose(["job.task=simulate", "solver.rtol=1e-3"]), resolve=True)
-    eff = _effective(own, ovr)["solver"]
-    assert (eff["rtol"], eff["atol_q"], eff["atol_u"]) == (1e-3, tight.atol_q, tight.atol_u)
+    eff = apply_overrides(own, ovr)["solver"]
+    assert (eff["rtol"], eff["atol_q"], eff["method"]) == (1e-3, own_set.atol_q, own_set.method)
     # a variant that selects a set changing only its own group changes nothing else
-    cal = _effective(stored, ["vehicle=hsfv1_calibrated"])
+    cal = apply_overrides(stored, ["vehicle=hsfv1_calibrated"])
     assert cal["solver"] == stored["solver"] and cal["vehicle"]["name"] == "hsfv1_calibrated"
 
