@@ -88,7 +88,7 @@ from .state import (SPIN0, ANGLES, AUX_ADYN, AUX_AFELT, AUX_W0, AUX_YDD, B_X, B_
                     NW, NY, TRK0, TRK_STRIDE, TRK_Y, TRK_Z, W_Q, W_Y, WS0, WS_ROLL, WS_STRIDE, WS_Y, WS_YAW, WS_Z)
 from .vehicle import BWK_FLAG, P_HCG, P_HF, P_R0, P_S0, P_TOPO, P_V, WK_FLAG, work_size
 
-__all__ = ["rosenbrock", "method_table", "METHODS", "fd_jacobian", "lu", "lu_solve", "QF_REL", "QF_FELT",
+__all__ = ["rosenbrock", "method_table", "METHODS", "fd_jacobian", "lu", "lu_solve", "build_W", "solve_W", "QF_REL", "QF_FELT",
            "QF_IMPULSE", "QF_T", "QF_NJAC", "QF_NREJ", "QF_DYN", "QF_NRHS", "QF_NACC", "QF_NLU", "NQF", "STATUS_CODES",
            "INFO_DERAIL", "INFO_CLIMB"]
 
@@ -436,24 +436,26 @@ def _fd_jacobian_bogie(t, y, f0, model, J, ytmp, ftmp, aux, wk, fresh=False):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _build_W(J, gh, M, piv):
-    """Factorise the NQ x NQ reduction of W = I - gh J (gh = gamma h) (R4); returns 1 if singular."""
+def build_W(J, gh, M, piv, GJ):
+    """Factorise the NQ x NQ reduction of W = I - gh J (gh = gamma h) (R4) and keep GJ = gh Kq (the position
+    columns of J times gh, as `solve_W` multiplies them: the same products); returns 1 if singular."""
     nq = M.shape[0]
     for i in range(nq):
         for j in range(nq):
             M[i, j] = -gh * J[i, nq + j] - gh * gh * J[i, j]
+            GJ[i, j] = gh * J[i, j]
         M[i, i] += 1.0
     return lu(M, piv)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _solve_W(J, gh, M, piv, f, k, off, tmp):
-    """k[off:off + ny] = W^-1 f with W = I - gh [[0, I], [Kq, Cu]] (R4), gh = gamma h."""
+def solve_W(GJ, gh, M, piv, f, k, off, tmp):
+    """k[off:off + ny] = W^-1 f with W = I - gh [[0, I], [Kq, Cu]] (R4), gh = gamma h, GJ = gh Kq (`build_W`)."""
     nq = M.shape[0]
     for i in range(nq):
         s = f[nq + i]
         for j in range(nq):
-            s += gh * J[i, j] * f[j]
+            s += GJ[i, j] * f[j]
         tmp[i] = s
     lu_solve(M, piv, tmp)
     for i in range(nq):
@@ -807,6 +809,7 @@ def rosenbrock(y, t_end, model, ctl, tab, events, window, limits, store, outs):
     wk = np.zeros(work_size(p))
     J = np.zeros((nq, n))
     M = np.zeros((nq, nq))
+    GJ = np.zeros((nq, nq))                     # gh times J's position columns, with the factorisation
     piv = np.zeros(nq, dtype=np.int64)
     climb = np.zeros(2 * BG_NWS if bogie else 4)
     t = 0.0
@@ -897,13 +900,13 @@ def rosenbrock(y, t_end, model, ctl, tab, events, window, limits, store, outs):
                 njac += 1
             gh = gamma * h
             if h != h_fact:
-                if _build_W(J, gh, M, piv) != 0:
+                if build_W(J, gh, M, piv, GJ) != 0:
                     status = 1
                     info[0] = -1
                     break
                 h_fact = h
                 nlu += 1
-            _solve_W(J, gh, M, piv, f0, K, 0, tmp)
+            solve_W(GJ, gh, M, piv, f0, K, 0, tmp)
             for st in range(1, ns):
                 _stage_state(y, h, ta, K, st, n, yt)
                 bad = rhs(t + tct[st] * h, yt, p, fdata, fs0, fds, gdata, ctab, f1, aux1, wk)
@@ -913,7 +916,7 @@ def rosenbrock(y, t_end, model, ctl, tab, events, window, limits, store, outs):
                     status = 3
                     break
                 _stage_rhs(f1, tc, K, st, n)
-                _solve_W(J, gh, M, piv, f1, K, st * n, tmp)
+                solve_W(GJ, gh, M, piv, f1, K, st * n, tmp)
             if status != 0:
                 break
             err, iw = _error_norm(y, K, te, ns, efac, h, atol_q, atol_u, rtol, ew)

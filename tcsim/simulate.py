@@ -26,7 +26,7 @@ from .integrator import (INFO_CLIMB, INFO_DERAIL, NQF, QF_DYN, QF_FELT, QF_IMPUL
                          QF_NRHS, QF_REL, QF_T, STATUS_CODES, method_table, rosenbrock)
 from .state import (W_TORQUE, AUX_ADYN, AUX_AFELT, AUX_AFELT_BODY, AUX_W0, AUX_YDD, B_ROLL, B_Y, NW, TRK_Y, TRK_Z, W_ETA,
                     W_FX, W_FY, W_N, W_Q, W_SPIN, W_XI, W_Y, WS_Y, WS_YAW, TWO_AXLE, layout_of)
-from .system import System, static_equilibrium
+from .system import System, route_cached, static_equilibrium
 
 __all__ = ["SimResult", "simulate", "start_of", "STATUS", "QF_NAMES"]
 
@@ -257,7 +257,11 @@ def simulate(route, system: System, *, v: float, outputs: str = "full", y0: np.n
     t_end = (s_end - s_start) / v
     lo, hi = qf_window if qf_window is not None else (route.tc_start, route.tc_end + 100.0)
     hi = min(hi, s_end)
-    events = _events(route, solver, v, system.vehicle.suspension.a, s_start, t_end, system.vehicle)
+    veh = system.vehicle
+    ev_key = (solver.kinks, float(v), float(veh.suspension.a), float(s_start), float(t_end),
+              None if veh.bogie is None else float(veh.bogie.a_b))
+    events = route_cached("events", route, ev_key, lambda: _events(route, solver, v, veh.suspension.a, s_start, t_end,
+                                                                     veh))
     store = outputs == "full"
     lay = layout_of(system.vehicle)
     NY, NQ = lay.ny, lay.nq

@@ -187,7 +187,7 @@ class Prepared:
 #: builds them once. Keyed by the route's repr (its shape's coefficients and every length, exactly), so an equal
 #: route built anew hits too; the arrays are read only by the kernels.
 _TABLES: "OrderedDict[tuple, Any]" = OrderedDict()
-TABLE_CACHE_SIZE = 8
+TABLE_CACHE_SIZE = 12   # entries: a route's frame and geometry tables and its events (tcsim.simulate) per kink reading
 
 
 def _route_key(route) -> str | None:
@@ -208,6 +208,12 @@ def _cached(key, build):
     else:
         _TABLES.move_to_end(key)
     return hit
+
+
+def route_cached(kind: str, route, key: tuple, build):
+    """build(), cached in `_TABLES` under (kind, the route's value, *key) like the route's tables (built every time for
+    a route whose repr does not identify it)."""
+    return _cached((kind, _route_key(route)) + tuple(key), build)
 
 
 def frame_table(route, v: float, ds: float, s_min: float, s_max: float):

@@ -477,6 +477,16 @@ def approach(gap, cd, sd, sw, r, yw, dzc, dphi, cr, sr):
     return -gap - dzp * cd + sw * dyc * sd
 
 
+@njit(cache=True, inline="always", error_model="numpy", _nrt=False)
+def candidate_reach(r, yw, dzc, dphi, cr, sr):
+    """A bound of how far the wheelset's deviation from the rigid pose (`approach`'s arguments) can close a
+    candidate's gap at any contact angle: (|dz_p| + |dy_c|) (1 + 1e-9), the factor a margin far above the
+    rounding of `approach`; a gap beyond it leaves pen < 0 (nan: no bound, the candidate is evaluated)."""
+    dyc = dphi * (r * cr - yw * sr)
+    dzp = dzc + dphi * (yw * cr + r * sr)
+    return (abs(dzp) + abs(dyc)) * (1.0 + 1e-9)
+
+
 # The contacts of one wheelset (D8-D12, D9a/D9b), shared by both topologies' right-hand sides (inlined into
 # each, so that each keeps its locals in registers and its arithmetic, to the last bit, as written here).
 # Why `wheelset_contacts` is one long function: it is the inner loop of the right-hand side over a
@@ -514,7 +524,10 @@ def wheelset_contacts(k, y, nq, qo, to, ispin, fw, ctab, cout, cs, ct, nc, v, r0
             r = cout[base + F_R]
             dl = cout[base + F_DELTA]
             yw = cout[base + F_YW]
-            # elastic approach (D8)
+            # elastic approach (D8); a candidate whose gap exceeds |dz_p| + |dy_c| (`approach`) has pen < 0 at any
+            # contact angle: skipped before its cos / sin (the same candidates stay, bit for bit)
+            if gap > candidate_reach(r, yw, zrel - dz_t, wphi - roll_t, crt, srt):
+                continue
             cd, sd = math.cos(dl), math.sin(dl)
             pen = approach(gap, cd, sd, sw, r, yw, zrel - dz_t, wphi - roll_t, crt, srt)
             if pen <= 0.0:

@@ -113,3 +113,56 @@ def test_ros34pw2_option_agrees_with_the_reference_in_fewer_evaluations():
     # ROS2 through the general kernel: one right-hand side at the start of each step and one per attempt of its
     # second stage (the retried ones included)
     assert r2.n_rhs == 2 * r2.n_accepted + r2.n_rejected
+
+
+def test_reduced_W_solve_equals_the_dense_solve():
+    """`build_W` / `solve_W` (the NQ x NQ reduction of W = I - gh J for the second-order structure dq/dt = u,
+    with gh Kq kept from the factorisation) give k = W^-1 f of the full 2 NQ x 2 NQ W to rounding, for random
+    Jacobians and right-hand sides (a wrong product or a stale GJ fails it)."""
+    from tcsim.integrator import build_W, solve_W
+
+    rng = np.random.default_rng(3)
+    nq = 20
+    for trial in range(5):
+        J = rng.normal(size=(nq, 2 * nq)) * 10.0 ** rng.uniform(0, 4, size=(1, 2 * nq))
+        gh = 10.0 ** rng.uniform(-4, -2)
+        M, GJ, piv = np.zeros((nq, nq)), np.zeros((nq, nq)), np.zeros(nq, dtype=np.int64)
+        assert build_W(J, gh, M, piv, GJ) == 0
+        W = np.eye(2 * nq)
+        W[:nq, nq:] -= gh * np.eye(nq)
+        W[nq:, :] -= gh * J
+        for _ in range(3):
+            f = rng.normal(size=2 * nq)
+            k = np.zeros(3 * 2 * nq)
+            solve_W(GJ, gh, M, piv, f, k, 2 * nq, np.zeros(nq))
+            want = np.linalg.solve(W, f)
+            assert np.allclose(k[2 * nq:4 * nq], want, rtol=1e-9, atol=1e-12 * np.abs(want).max()), trial
+            assert not k[:2 * nq].any() and not k[4 * nq:].any()     # only its own stage's slot is written
+
+
+def test_a_repeated_route_reuses_its_cached_values_and_gives_the_same_result():
+    """tcsim.system.route_cached (the route tables' cache, which the simulation's events use too): an equal route
+    built anew hits its entry, another route or key does not; a simulation run again on an equal route gives the
+    first run's QF values bit for bit."""
+    from conftest import paper_route
+    from tcsim import load_system
+    from tcsim.simulate import simulate
+    from tcsim.system import route_cached
+
+    route, v = paper_route(3)
+    built = []
+
+    def build(tag):
+        built.append(tag)
+        return np.array([float(len(built))])
+
+    first = route_cached("test-entry", route, (v,), lambda: build("a"))
+    assert route_cached("test-entry", paper_route(3)[0], (v,), lambda: build("b")) is first
+    other = route_cached("test-entry", paper_route(5)[0], (v,), lambda: build("c"))
+    again = route_cached("test-entry", route, (1.1 * v,), lambda: build("d"))
+    assert built == ["a", "c", "d"] and other is not first and again is not first
+    sysm = load_system()
+    s_end = route.tc_start + 20.0
+    r1 = simulate(route, sysm, v=v, outputs="qf", s_end=s_end)
+    r2 = simulate(paper_route(3)[0], sysm, v=v, outputs="qf", s_end=s_end)
+    assert r1.ok and r2.qf == r1.qf and r2.n_rhs == r1.n_rhs
