@@ -20,11 +20,13 @@ DEFAULT = parameter_set("solver", "default")
 
 def test_the_bogie_car_selects_its_own_solver_set():
     assert selected_sets("vehicle", "cooperrider") == {"solver": "ros34pw2_stiff"}
-    # ros34pw2_stiff is ros34pw2 with half its tolerances, its own step cap and fast-DOF weight, and nothing else
+    # ros34pw2_stiff is ros34pw2 with half its tolerances, its own step cap and fast-DOF weight and the default's
+    # Jacobian interval, and nothing else
     r34 = parameter_set("solver", "ros34pw2")
     assert OWN.method == "ros34pw2" and OWN.step == 0.006 and OWN.error_fast_weight == 0.1
+    assert OWN.jac_every == DEFAULT.jac_every      # the Jacobian interval it was measured with, not ros34pw2's
     assert (OWN.atol_q, OWN.atol_u, OWN.rtol) == (r34.atol_q / 2, r34.atol_u / 2, r34.rtol / 2)
-    assert dataclasses.replace(OWN, step=r34.step, error_fast_weight=r34.error_fast_weight, atol_q=r34.atol_q,
+    assert dataclasses.replace(OWN, step=r34.step, jac_every=r34.jac_every, error_fast_weight=r34.error_fast_weight, atol_q=r34.atol_q,
                                atol_u=r34.atol_u, rtol=r34.rtol) == r34
     # the selection is no vehicle parameter
     assert "defaults" not in load_params("vehicle", "cooperrider")

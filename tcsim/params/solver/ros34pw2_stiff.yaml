@@ -17,5 +17,6 @@ step: 0.006              # largest step [s] (ros34pw2: 0.012, where the bogie ca
 atol_q: 3.125e-7         # [m, rad] half of ros34pw2's: at its tolerances the two hands of route 1 differ by 0.82 %
 atol_u: 3.125e-5         # [m/s, rad/s] of the wheelsets' lateral displacement in the curve (1 % allowed: tests/
 rtol: 3.125e-5           # [-] tcsim/test_bogie.py), at these by 0.54 %, for 15 % more time
+jac_every: 50         # accepted steps between Jacobians [-]: the default's (ros34pw2's 20 was not measured on this car)
 error_fast_weight: 0.1   # [-] weight of the fast DOFs' velocity errors (1, ros34pw2's: QF1 on route 1 0.46 % off at
                          # 0.012 s, 3.1x the two-axle car's time; 0, excluded: the hands differ by 1.3 % at 0.006 s)
