@@ -11,7 +11,7 @@ line and `load_system("cooperrider")` here give the same parameters.
 A file may start from other sets of its own group with a Hydra defaults list
 (`defaults: [hsfv1, _self_]`: hsfv1's values, then the file's own on top,
 merged key by key). A vehicle set may also name the set of another group it
-needs, with Hydra's override entry (`- override /solver@_global_.solver: tight`
+needs, with Hydra's override entry (`- override /solver@_global_.solver: ros34pw2_stiff`
 in tcsim/params/vehicle/cooperrider.yaml): selecting the vehicle selects that
 set where none is named (`selected_sets`; on the command line a `solver=...`
 or `solver.<key>=...` still wins). No other Hydra feature is used in these files.
@@ -21,7 +21,7 @@ Example::
     import tcsim
 
     system = tcsim.load_system("hsfv1")              # vehicle hsfv1, the default track, contact and solver
-    bogie = tcsim.load_system("cooperrider")         # with the solver set it names (tight)
+    bogie = tcsim.load_system("cooperrider")         # with the solver set it names (ros34pw2_stiff)
     loose = tcsim.load_system("cooperrider", solver="default")   # a solver named explicitly wins
     tcsim.parameter_sets("vehicle")                  # the names of the shipped vehicles
 """
@@ -145,8 +145,8 @@ def _other_group(group: str, name: str, entry: Any) -> tuple[str, str] | None:
 
 def selected_sets(group: str, name: str, _seen: tuple = ()) -> dict[str, str]:
     """{other group: set} that the set `name` of `group` selects with its defaults list (`override /solver@_global_.
-    solver: tight`; the sets it starts from first, its own entries on top), e.g. selected_sets("vehicle",
-    "cooperrider") -> {"solver": "tight"}; {} for a set that selects none."""
+    solver: ros34pw2_stiff`; the sets it starts from first, its own entries on top), e.g. selected_sets("vehicle",
+    "cooperrider") -> {"solver": "ros34pw2_stiff"}; {} for a set that selects none."""
     _check_group(group)
     path = PARAMS_DIR / group / f"{name}.yaml"
     if not isinstance(name, str) or not path.is_file():
@@ -244,7 +244,7 @@ def load_system(vehicle: str | VehicleParams | None = None, track: str | TrackPa
 
     cache_dir: the contact-table cache folder (tcsim.contact.contact_table; None: $TCSIM_CACHE_DIR, else
     the user's cache folder). A group left None takes the set that a vehicle named by its set selects
-    (`selected_sets`: load_system("cooperrider") runs at solver set tight), else DEFAULTS; a set named or given
+    (`selected_sets`: load_system("cooperrider") runs at solver set ros34pw2_stiff), else DEFAULTS; a set named or given
     here always wins. Example: load_system("hsfv1"), load_system("cooperrider", solver="default").
     """
     chosen = {}

@@ -27,5 +27,5 @@ variants:
                                               # (tcsim calibrate; tcsim/params/vehicle/hsfv1_calibrated.yaml)
   bogie_car: [vehicle=cooperrider]            # a second vehicle: the four-axle car on Cooperrider's bogies
                                               # (tcsim/params/vehicle/cooperrider.yaml, docs/vehicles.md), at the
-                                              # tolerances of the solver set it selects (tcsim/params/solver/
-                                              # tight.yaml), the run's solver.kinks kept
+                                              # settings of the solver set it selects (tcsim/params/solver/
+                                              # ros34pw2_stiff.yaml), the run's solver.kinks kept

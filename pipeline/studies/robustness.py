@@ -148,7 +148,7 @@ def apply_overrides(cfg: dict, overrides: Sequence[str]) -> dict:
     kind (so Hydra parses and types the values and resolves group options); each override's key then
     takes the composed value: a leaf (vehicle.suspension.c_y=3e4) is set, a
     group (vehicle=hsfv1_literal) replaced whole; ~key deletes it. A group option that selects another group's
-    set (vehicle=cooperrider: solver set tight, `selected_leaves`) also sets the leaves in which that selection
+    set (vehicle=cooperrider: solver set ros34pw2_stiff, `selected_leaves`) also sets the leaves in which that selection
     changes the default tree, where cfg still has the default tree's value (so the run's solver.kinks and any
     tolerance it set itself stay); the variant's own keys come after.
     """
@@ -178,7 +178,7 @@ def apply_overrides(cfg: dict, overrides: Sequence[str]) -> dict:
 
 def selected_leaves(override: str, base: tuple = ()) -> dict[tuple, tuple]:
     """{leaf path: (default tree's value, value under the override)} of the leaves outside the override's own
-    group that a group selection changes (vehicle=cooperrider, which selects solver set tight: the solver's
+    group that a group selection changes (vehicle=cooperrider, which selects solver set ros34pw2_stiff: the solver's
     tolerances); {} for a key=value override or a selection that changes only its own group."""
     key = _key(override)
     if override.startswith("~") or "=" not in override or "." in key:
