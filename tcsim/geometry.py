@@ -21,46 +21,85 @@ GEO_R = 3
 NGEO = 2 * GEO_STRIDE
 
 
-def _frame_angles(route, s):
-    """Heading psi, pitch theta, roll phi [rad] of the track-plane frame
-    R(s) = Rz(psi) Ry(theta) Rx(phi) (this module's conventions) and the
-    centre-line position (n, 3) [m] on the grid s."""
-    g0, g1 = route.law_table(s, 2)
-    kap = (route.sigma / route.R) * g0
-    # heading psi: trapezoid of kappa along the grid (0 on the straight before the TC)
-    ds = np.diff(s)
-    psi = np.concatenate([[0.0], np.cumsum(0.5 * (kap[1:] + kap[:-1]) * ds)])
-    psi -= np.interp(0.0, s, psi) if s[0] < 0 else 0.0
-    # centre line: the point at the grid's start (centre_line; extended back linearly on the straight
-    # before s = 0), then the trapezoid of the heading along the grid, as centre_line integrates it
-    p = np.empty((s.shape[0], 3))
-    start = route.centre_line(np.array([max(float(s[0]), 0.0)]))[0]
-    c, sn = np.cos(psi), np.sin(psi)
-    p[0, 0], p[0, 1] = (start[0] + min(float(s[0]), 0.0)), start[1]
-    p[1:, 0] = p[0, 0] + np.cumsum(0.5 * (c[1:] + c[:-1]) * ds)
-    p[1:, 1] = p[0, 1] + np.cumsum(0.5 * (sn[1:] + sn[:-1]) * ds)
-    p[:, 2] = 0.5 * (route.H * g0)
-    th = -np.arctan(0.5 * (route.H * g1))
-    phi = -route.sigma * np.arcsin(route.H * g0 / route.s_rail)
-    return psi, th, phi, np.ascontiguousarray(p)
-
-
 def _frame_rotations(route, s):
     """Orientation R(s) = Rz(psi) Ry(theta) Rx(phi) of the track-plane frame
-    (this module's conventions) and the centre-line position, shape (n,3,3), (n,3)."""
-    psi, th, phi, p = _frame_angles(route, s)
-    R = np.empty((s.shape[0], 3, 3))
-    _rotations(psi, th, phi, R)
+    (this module's conventions) and the centre-line position, shape (n,3,3), (n,3),
+    on the increasing grid s: heading psi by the trapezoid of kappa along the grid
+    (0 at s = 0, the straight before the TC), pitch theta = -atan(h'/2), roll
+    phi = -sigma asin(h / s_rail), and the centre line from its point at the grid's
+    start (`centre_line`; extended back linearly on the straight before s = 0), then
+    the trapezoid of the heading along the grid, as centre_line integrates it."""
+    s = np.ascontiguousarray(s, dtype=float)
+    g0, g1 = route.law_table(s, 2)
+    n = s.shape[0]
+    psi = np.empty(n)
+    _heading(g0, s, route.sigma / route.R, psi)
+    if s[0] < 0:
+        psi -= np.interp(0.0, s, psi)
+    start = route.centre_line(np.array([max(float(s[0]), 0.0)]))[0]
+    p = np.empty((n, 3))
+    R = np.empty((n, 3, 3))
+    _poses(psi, g0, g1, s, float(route.H), float(route.s_rail), float(route.sigma),
+           float(start[0] + min(float(s[0]), 0.0)), float(start[1]), p, R)
     return R, p
 
 
 @njit(cache=True, error_model="numpy")
-def _rotations(psi, th, phi, R):
-    """R[j] = Rz(psi_j) Ry(theta_j) Rx(phi_j) (n, 3, 3)."""
-    for j in range(psi.shape[0]):
-        cps, sps = math.cos(psi[j]), math.sin(psi[j])
-        ct, st = math.cos(th[j]), math.sin(th[j])
-        cp, sp = math.cos(phi[j]), math.sin(phi[j])
+def _heading(g0, s, c_kap, psi):
+    """psi[0] = 0, psi[j] = the running sum of the trapezoids 0.5 (kappa_i + kappa_i+1) (s_i+1 - s_i),
+    kappa = c_kap g0."""
+    n = s.shape[0]
+    psi[0] = 0.0
+    if n < 2:
+        return
+    acc = 0.5 * (c_kap * g0[1] + c_kap * g0[0]) * (s[1] - s[0])
+    psi[1] = acc
+    for j in range(2, n):
+        acc = acc + 0.5 * (c_kap * g0[j] + c_kap * g0[j - 1]) * (s[j] - s[j - 1])
+        psi[j] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def _same(a, b):
+    """a and b the same float, the sign of a zero included."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@njit(cache=True, error_model="numpy")
+def _poses(psi, g0, g1, s, H, s_rail, sigma, p00, p01, p, R):
+    """Centre line p (n, 3) from (p00, p01) by the trapezoid of (cos psi, sin psi) along s, z = h/2, and
+    R[j] = Rz(psi_j) Ry(theta_j) Rx(phi_j) (n, 3, 3), theta = -atan(H g1 / 2), phi = -sigma asin(H g0 / s_rail).
+    A point whose angle equals the one before's (the straight, the circular curve) reuses its cosine and sine."""
+    n = psi.shape[0]
+    cps, sps = math.cos(psi[0]), math.sin(psi[0])
+    th = -math.atan(0.5 * (H * g1[0]))
+    phi = -sigma * math.asin(H * g0[0] / s_rail)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(phi), math.sin(phi)
+    p[0, 0], p[0, 1] = p00, p01
+    cx, cy = 0.0, 0.0
+    for j in range(n):
+        if j > 0:
+            c_prev, s_prev = cps, sps
+            if not _same(psi[j], psi[j - 1]):
+                cps, sps = math.cos(psi[j]), math.sin(psi[j])
+            if j == 1:
+                cx = 0.5 * (cps + c_prev) * (s[1] - s[0])
+                cy = 0.5 * (sps + s_prev) * (s[1] - s[0])
+            else:
+                cx = cx + 0.5 * (cps + c_prev) * (s[j] - s[j - 1])
+                cy = cy + 0.5 * (sps + s_prev) * (s[j] - s[j - 1])
+            p[j, 0] = p00 + cx
+            p[j, 1] = p01 + cy
+            th_j = -math.atan(0.5 * (H * g1[j]))
+            if not _same(th_j, th):
+                th = th_j
+                ct, st = math.cos(th), math.sin(th)
+            phi_j = -sigma * math.asin(H * g0[j] / s_rail)
+            if not _same(phi_j, phi):
+                phi = phi_j
+                cp, sp = math.cos(phi), math.sin(phi)
+        p[j, 2] = 0.5 * (H * g0[j])
         # A = Rz Ry, then R = A Rx
         a00, a01, a02 = cps * ct, -sps, cps * st
         a10, a11, a12 = sps * ct, cps, sps * st

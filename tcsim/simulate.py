@@ -122,6 +122,7 @@ def _events(route, solver, v, a, s_start, t_end, vehicle=None):
     else:
         frames = tuple((body, off(vehicle.suspension.a, vehicle.bogie.a_b))
                        for _, body, off in layout_of(vehicle).frames)
+    jumps = {}                                  # a kink's impulse jump is the same for every frame
     for s_k in getattr(route, "breakpoints", (route.tc_start, route.tc_end)):  # a whole curve has four
         for body, off in frames:
             t_k = (s_k - off - s_start) / v
@@ -132,7 +133,12 @@ def _events(route, solver, v, a, s_start, t_end, vehicle=None):
                     continue
                 # the frame's orientation jump applies in both readings; its
                 # angular-velocity jump and its origin's velocity turn only with kinks: impulse (MODEL.md §2)
-                jump = _impulse_jump(route, kk, v) if impulse else (0.0,) * 6
+                if not impulse:
+                    jump = (0.0,) * 6
+                else:
+                    jump = jumps.get(kk.s)
+                    if jump is None:
+                        jump = jumps[kk.s] = _impulse_jump(route, kk, v)
                 evs.append((t_k, body, jump[:3] + (kk.dtheta, kk.phi) + jump[3:]))
     evs.sort(key=lambda e: e[0])
     ev_t = np.array([e[0] for e in evs], dtype=float)
