@@ -127,16 +127,32 @@ class PolyCurve:
             raise ValueError("cannot normalise: sum i(i-1)A_i = 0 (the curve never reaches the circular-curve curvature)")
         return PolyCurve({p: a / s for p, a in self.coeffs.items()}, self.name)
 
-    def y_shape(self, x, order: int = 0) -> np.ndarray:
-        """d^order/dx^order of Y(x) = sum A_i x^i (so y = l0^2/R * Y)."""
-        x = np.asarray(x, dtype=float)
+    def _y_horner(self, order: int):
+        """Coefficients of d^order Y/dx^order, highest power first (Horner's rule), or None where it is 0."""
         top = max(self.coeffs)
         if top < order:
-            return np.zeros_like(x)
+            return None
         c = np.zeros(top - order + 1)          # c[m]: coefficient of x^m, highest power first for Horner
         for p, a in self.coeffs.items():
             if p >= order:
                 c[top - p] = falling(p, order) * float(a)
+        return c
+
+    def horner(self, order: int = 0) -> np.ndarray:
+        """Coefficients (highest power first) of the polynomial d^order g/dx^order: Horner's rule on them,
+        v = c[0], then v = v x + c[m] for each further one, gives `dg(x, order)` bit for bit (tcsim.track's law
+        table evaluates it so)."""
+        if order < 0:
+            raise ValueError(f"derivative order must be >= 0; got {order}")
+        c = self._y_horner(order + 2)
+        return np.zeros(1) if c is None else c
+
+    def y_shape(self, x, order: int = 0) -> np.ndarray:
+        """d^order/dx^order of Y(x) = sum A_i x^i (so y = l0^2/R * Y)."""
+        x = np.asarray(x, dtype=float)
+        c = self._y_horner(order)
+        if c is None:
+            return np.zeros_like(x)
         out = np.full_like(x, c[0])
         for cm in c[1:]:
             out *= x
@@ -330,6 +346,12 @@ class Parabola3:
     def dg(self, x, order: int = 0):
         x = _as_x(x)
         return x.copy() if order == 0 else (np.ones_like(x) if order == 1 else np.zeros_like(x))
+
+    def horner(self, order: int = 0) -> np.ndarray:
+        """Coefficients (highest power first) of d^order g/dx^order for Horner's rule (as PolyCurve.horner)."""
+        if order < 0:
+            raise ValueError(f"derivative order must be >= 0; got {order}")
+        return np.array([1.0, 0.0]) if order == 0 else np.array([1.0 if order == 1 else 0.0])
 
     def g(self, x):
         return self.dg(x, 0)

@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from .constants import GRAVITY
-from .curves import Shape
+from .curves import Parabola3, PolyCurve, Shape
 from .geometry import GEO_D, GEO_R, GEO_STRIDE, NGEO, geometry_table
 
 __all__ = [
@@ -61,6 +61,9 @@ __all__ = [
 NCOL = 15
 
 _HANDS = {"left": 1.0, "right": -1.0}
+
+#: shapes whose dg is Horner's rule on their `horner` coefficients (these classes exactly: a subclass may override dg)
+_HORNER_SHAPES = (PolyCurve, Parabola3)
 
 
 @dataclass(frozen=True)
@@ -235,6 +238,12 @@ class Route:
         the straight and 1 on the CC, its derivatives 0 there); the shape is
         evaluated on the transition's points only."""
         s = np.asarray(s, dtype=float)
+        coef = _horner_table(self.shape, n)
+        if coef is not None:     # a polynomial law: one kernel, the same operations as below
+            out = np.empty((n, s.size))
+            _law_kernel(s.ravel(), float(self.l_st), float(self.l0), coef[0], coef[1],
+                        np.array([float(self.l0**k) for k in range(n)]), out)
+            return out.reshape((n,) + s.shape)
         x = ((s - self.l_st) / self.l0).ravel()
         # a point within rounding of the TC start or end is on it (a table node there takes the
         # transition's one-sided value whichever way l0 or l_st were rounded)
@@ -409,6 +418,55 @@ class Route:
             return np.stack([xh, cp * yh + sp * zh, -sp * yh + cp * zh], axis=1)
 
         return {"omega_nat": nat_w, "eps_nat": nat_e, "omega_tp": to_tp(nat_w), "eps_tp": to_tp(nat_e)}
+
+
+def _horner_table(shape, n: int):
+    """(coefficients (n, m), first index (n,)) of the laws d^k g/dx^k, k < n, of a shape whose `dg` is Horner's rule
+    on its `horner(k)` (PolyCurve, Parabola3; row k right-aligned), or None for any other shape."""
+    if type(shape) not in _HORNER_SHAPES:
+        return None
+    rows = [np.asarray(shape.horner(k), dtype=float) for k in range(n)]
+    m = max(r.size for r in rows)
+    coef = np.zeros((n, m))
+    first = np.empty(n, dtype=np.int64)
+    for k, r in enumerate(rows):
+        coef[k, m - r.size:] = r
+        first[k] = m - r.size
+    return coef, first
+
+
+@njit(cache=True, error_model="numpy")
+def _law_kernel(s, l_st, l0, coef, first, l0k, out):
+    """`Route.law_table` of a polynomial law: x = (s - l_st) / l0 snapped to 0 and 1 within 1e-12, g = 0 before the
+    TC, 1 after it (derivatives 0), and on it d^k g/ds^k = (Horner's rule on coef[k, first[k]:]) / l0^k. Horner's
+    rule runs over all points at once (independent chains; the points off the TC are overwritten)."""
+    n = s.shape[0]
+    x = np.empty(n)
+    for j in range(n):
+        xj = (s[j] - l_st) / l0
+        if abs(xj) < 1e-12:
+            xj = 0.0
+        elif abs(xj - 1.0) < 1e-12:
+            xj = 1.0
+        x[j] = xj
+    val = np.empty(n)
+    for k in range(out.shape[0]):
+        i0 = first[k]
+        c0 = coef[k, i0]
+        for j in range(n):
+            val[j] = c0
+        for i in range(i0 + 1, coef.shape[1]):
+            ci = coef[k, i]
+            for j in range(n):
+                val[j] = val[j] * x[j] + ci
+        d = l0k[k]
+        off = 0.0
+        for j in range(n):
+            xj = x[j]
+            if xj >= 0.0 and xj <= 1.0:
+                out[k, j] = val[j] / d
+            else:
+                out[k, j] = (1.0 if xj > 1.0 else 0.0) if k == 0 else off
 
 
 @njit(cache=True, error_model="numpy")
