@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["geometry_table", "NGEO", "GEO_STRIDE", "GEO_D", "GEO_R"]
+__all__ = ["geometry_table", "frame_rotations", "NGEO", "GEO_STRIDE", "GEO_D", "GEO_R"]
 
 
 # ----------------------------------------------- frame-relative geometry (D3)
@@ -21,7 +21,7 @@ GEO_R = 3
 NGEO = 2 * GEO_STRIDE
 
 
-def _frame_rotations(route, s):
+def frame_rotations(route, s):
     """Orientation R(s) = Rz(psi) Ry(theta) Rx(phi) of the track-plane frame
     (this module's conventions) and the centre-line position, shape (n,3,3), (n,3),
     on the increasing grid s: heading psi by the trapezoid of kappa along the grid
@@ -146,7 +146,7 @@ def geometry_table(route, s0: float, ds: float, n: int, a: float) -> np.ndarray:
     Rz(psi) Ry(theta) Rx(phi) and the centre line of the route."""
     lo, hi = s0 - a - ds, s0 + ds * (n - 1) + a + ds
     sg = np.arange(lo, hi + 0.5 * ds, ds)
-    Rg, pg = _frame_rotations(route, sg)
+    Rg, pg = frame_rotations(route, sg)
     out = np.empty((n, NGEO))
     _geometry_kernel(Rg, pg, lo, ds, s0, n, a, out)
     return np.ascontiguousarray(out)

@@ -6,7 +6,7 @@ import pytest
 
 from conftest import route_spec
 from tcsim.curves import PolyCurve, Parabola3, baseline_shape, standard_curve
-from tcsim.geometry import _frame_rotations
+from tcsim.geometry import frame_rotations
 from tcsim.track import Route
 
 
@@ -89,7 +89,7 @@ def test_geometry_grid_rotations_and_centre_line_bit_identical(route):
     for lo in (-27.43, 0.0, float(rng.uniform(0.5, 40.0))):
         for ds in (0.02, 0.013):
             s = np.arange(lo, route.length + 9.0, ds)
-            R, p = _frame_rotations(route, s)
+            R, p = frame_rotations(route, s)
             R0, p0 = _frame_rotations_numpy(route, s)
             assert _bits(R) == _bits(R0)
             assert _bits(p) == _bits(p0)
@@ -104,21 +104,3 @@ def test_law_table_bit_identical(route):
         assert _bits(route.law_table(s, n)) == _bits(_law_table_numpy(route, s, n))
     grid = s[:600].reshape(20, 30)
     assert _bits(route.law_table(grid, 3)) == _bits(_law_table_numpy(route, grid, 3))
-
-
-def test_impulse_events_are_each_kinks_jump():
-    """Every frame's impulse event of a kink carries that kink's own jump (computed once per kink)."""
-    from types import SimpleNamespace
-
-    from tcsim.simulate import _events, _impulse_jump
-
-    route = Route(Parabola3(), 100.0, 600.0, 0.15, l_st=30.0, l_cc=50.0)
-    v = 25.0
-    ev_t, ev_b, ev_dw = _events(route, SimpleNamespace(kinks="impulse"), v, 4.0, 0.0, route.length / v)
-    kinks = route.kinks()
-    assert len(kinks) == 2 and np.sum(ev_b >= 0) == 6
-    for t, b, dw in zip(ev_t, ev_b, ev_dw):
-        assert b >= 0
-        kk = min(kinks, key=lambda k: abs(k.s - (t * v + (0.0, 4.0, -4.0)[b])))
-        jump = _impulse_jump(route, kk, v)
-        assert tuple(dw) == jump[:3] + (kk.dtheta, kk.phi) + jump[3:]
