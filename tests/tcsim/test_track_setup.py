@@ -1,6 +1,8 @@
 """The fast set-up of a route's tables against the plain numpy formulation it replaces: the same arrays bit for
 bit (frame orientations and centre line of the geometry grid, the law table), on the paper's routes, both hands,
 random polynomial shapes, the baselines and odd plans."""
+import math
+
 import numpy as np
 import pytest
 
@@ -25,6 +27,11 @@ def _law_table_numpy(route, s, n):
     return out.reshape((n,) + s.shape)
 
 
+# the elementwise functions of the reference: the C library's, as the kernels call them (numpy's own loops equal
+# them on a CPU without AVX-512; where numpy has SIMD versions of its own they may differ by an ulp)
+_cos, _sin, _atan, _asin = (np.vectorize(f, otypes=[float]) for f in (math.cos, math.sin, math.atan, math.asin))
+
+
 def _frame_rotations_numpy(route, s):
     """The orientations R = Rz(psi) Ry(theta) Rx(phi) and the centre line on the grid s by numpy's cumulative sums
     and element-wise functions (the reference)."""
@@ -35,14 +42,14 @@ def _frame_rotations_numpy(route, s):
     psi -= np.interp(0.0, s, psi) if s[0] < 0 else 0.0
     p = np.empty((s.shape[0], 3))
     start = route.centre_line(np.array([max(float(s[0]), 0.0)]))[0]
-    c, sn = np.cos(psi), np.sin(psi)
+    c, sn = _cos(psi), _sin(psi)
     p[0, 0], p[0, 1] = (start[0] + min(float(s[0]), 0.0)), start[1]
     p[1:, 0] = p[0, 0] + np.cumsum(0.5 * (c[1:] + c[:-1]) * ds)
     p[1:, 1] = p[0, 1] + np.cumsum(0.5 * (sn[1:] + sn[:-1]) * ds)
     p[:, 2] = 0.5 * (route.H * g0)
-    th = -np.arctan(0.5 * (route.H * g1))
-    phi = -route.sigma * np.arcsin(route.H * g0 / route.s_rail)
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(phi), np.sin(phi)
+    th = -_atan(0.5 * (route.H * g1))
+    phi = -route.sigma * _asin(route.H * g0 / route.s_rail)
+    ct, st, cp, sp = _cos(th), _sin(th), _cos(phi), _sin(phi)
     a00, a01, a02 = c * ct, -sn, c * st
     a10, a11, a12 = sn * ct, c, sn * st
     a20, a21, a22 = -st, np.zeros_like(st), ct
