@@ -96,15 +96,20 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
-def load_params(group: str, name: str, _seen: tuple = ()) -> dict:
-    """The set `name` of `group` as a plain mapping: its file with its defaults list applied."""
+def _read_set(group: str, name: str, _seen: tuple) -> Any:
+    """The raw YAML of the set `name` of `group` (checked: a shipped set, no loop in the defaults lists)."""
     _check_group(group)
     path = PARAMS_DIR / group / f"{name}.yaml"
     if not isinstance(name, str) or not path.is_file():
         raise ValueError(f"no {group} parameter set {name!r}; allowed: {parameter_sets(group)}")
     if name in _seen:
         raise ValueError(f"{group}/{name}.yaml: its defaults list loops ({' -> '.join(_seen + (name,))})")
-    raw = read_yaml(path) or {}
+    return read_yaml(path) or {}
+
+
+def load_params(group: str, name: str, _seen: tuple = ()) -> dict:
+    """The set `name` of `group` as a plain mapping: its file with its defaults list applied."""
+    raw = _read_set(group, name, _seen)
     if not isinstance(raw, dict):
         raise ValueError(f"{group}/{name}.yaml must hold a mapping; got {type(raw).__name__}")
     if "${" in repr(raw):
@@ -147,13 +152,7 @@ def selected_sets(group: str, name: str, _seen: tuple = ()) -> dict[str, str]:
     """{other group: set} that the set `name` of `group` selects with its defaults list (`override /solver@_global_.
     solver: ros34pw2_stiff`; the sets it starts from first, its own entries on top), e.g. selected_sets("vehicle",
     "cooperrider") -> {"solver": "ros34pw2_stiff"}; {} for a set that selects none."""
-    _check_group(group)
-    path = PARAMS_DIR / group / f"{name}.yaml"
-    if not isinstance(name, str) or not path.is_file():
-        raise ValueError(f"no {group} parameter set {name!r}; allowed: {parameter_sets(group)}")
-    if name in _seen:
-        raise ValueError(f"{group}/{name}.yaml: its defaults list loops ({' -> '.join(_seen + (name,))})")
-    raw = read_yaml(path) or {}
+    raw = _read_set(group, name, _seen)
     out: dict[str, str] = {}
     for entry in (raw.get("defaults", []) if isinstance(raw, dict) else []):
         if isinstance(entry, str) and entry != "_self_":
