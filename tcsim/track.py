@@ -244,6 +244,12 @@ class Route:
             _law_kernel(s.ravel(), float(self.l_st), float(self.l0), coef[0], coef[1],
                         np.array([float(self.l0**k) for k in range(n)]), out)
             return out.reshape((n,) + s.shape)
+        return self.law_table_by_dg(s, n)
+
+    def law_table_by_dg(self, s, n: int = 4) -> np.ndarray:
+        """law_table from the shape's own dg on numpy arrays, for any shape (law_table's path for the shapes
+        without Horner coefficients, and the reference of its polynomial kernel)."""
+        s = np.asarray(s, dtype=float)
         x = ((s - self.l_st) / self.l0).ravel()
         # a point within rounding of the TC start or end is on it (a table node there takes the
         # transition's one-sided value whichever way l0 or l_st were rounded)

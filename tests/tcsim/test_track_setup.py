@@ -12,21 +12,6 @@ from tcsim.geometry import frame_rotations
 from tcsim.track import Route
 
 
-def _law_table_numpy(route, s, n):
-    """Route.law_table written with numpy arrays and the shape's own dg (the reference)."""
-    s = np.asarray(s, dtype=float)
-    x = ((s - route.l_st) / route.l0).ravel()
-    x = np.where(np.abs(x) < 1e-12, 0.0, np.where(np.abs(x - 1.0) < 1e-12, 1.0, x))
-    out = np.zeros((n, x.size))
-    out[0][x > 1.0] = 1.0
-    inside = (x >= 0.0) & (x <= 1.0)
-    if np.any(inside):
-        xi = x[inside]
-        for k in range(n):
-            out[k][inside] = np.asarray(route.shape.dg(xi, k), dtype=float) / route.l0**k
-    return out.reshape((n,) + s.shape)
-
-
 # the elementwise functions of the reference: the C library's, as the kernels call them (numpy's own loops equal
 # them on a CPU without AVX-512; where numpy has SIMD versions of its own they may differ by an ulp)
 _cos, _sin, _atan, _asin = (np.vectorize(f, otypes=[float]) for f in (math.cos, math.sin, math.atan, math.asin))
@@ -35,7 +20,7 @@ _cos, _sin, _atan, _asin = (np.vectorize(f, otypes=[float]) for f in (math.cos, 
 def _frame_rotations_numpy(route, s):
     """The orientations R = Rz(psi) Ry(theta) Rx(phi) and the centre line on the grid s by numpy's cumulative sums
     and element-wise functions (the reference)."""
-    g0, g1 = _law_table_numpy(route, s, 2)
+    g0, g1 = route.law_table_by_dg(s, 2)
     kap = (route.sigma / route.R) * g0
     ds = np.diff(s)
     psi = np.concatenate([[0.0], np.cumsum(0.5 * (kap[1:] + kap[:-1]) * ds)])
@@ -108,6 +93,6 @@ def test_law_table_bit_identical(route):
                         [route.l_st, route.l_st + route.l0, route.l_st + route.l0 * (1 - 1e-13),
                          route.l_st * (1 + 1e-14) if route.l_st else 1e-300]])
     for n in (1, 2, 4, 5):
-        assert _bits(route.law_table(s, n)) == _bits(_law_table_numpy(route, s, n))
+        assert _bits(route.law_table(s, n)) == _bits(route.law_table_by_dg(s, n))
     grid = s[:600].reshape(20, 30)
-    assert _bits(route.law_table(grid, 3)) == _bits(_law_table_numpy(route, grid, 3))
+    assert _bits(route.law_table(grid, 3)) == _bits(route.law_table_by_dg(grid, 3))
